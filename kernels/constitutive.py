@@ -1,0 +1,115 @@
+"""Simo's neo-Hookean J2 model (METHOD.md §5, P-34..40), evaluated per particle.
+
+W = 1/2 G (tr bbar_e - 3) + 1/2 K [1/2 (J^2 - 1) - ln J],  p = K (J^2 - 1) / (2J),
+s = G dev bbar_e,  tau = J p I + s. The evolved volume map J = j J_n drives the pressure, the
+isochoric part of f the deviator (mixed split, METHOD.md §2). The elastic trial state comes from
+the history frozen at t_n; the return map is the radial return with Newton iterations on the
+hardening law k(e) = tau0 + H e + (tinf - tau0)(1 - exp(-delta e)) (P-40).
+"""
+
+import warp as wp
+
+from kernels.tensor import deviator, frobenius, identity3
+
+wp.set_module_options({"enable_backward": False})
+
+SQRT_2_3 = wp.constant(wp.float64(0.816496580927726))
+
+
+@wp.struct
+class MaterialParams:
+    """Constants of the model [Pa] (delta dimensionless); plastic = 0 is purely elastic."""
+
+    K: wp.float64
+    G: wp.float64
+    tau0: wp.float64
+    H: wp.float64
+    tinf: wp.float64
+    delta: wp.float64
+    plastic: wp.int32
+
+
+@wp.func
+def yield_stress(e: wp.float64, m: MaterialParams) -> wp.float64:
+    """k(e) = tau0 + H e + (tinf - tau0)(1 - exp(-delta e))  [Pa] (P-40)."""
+    return m.tau0 + m.H * e + (m.tinf - m.tau0) * (wp.float64(1.0) - wp.exp(-m.delta * e))
+
+
+@wp.func
+def hardening_slope(e: wp.float64, m: MaterialParams) -> wp.float64:
+    """k'(e) = H + (tinf - tau0) delta exp(-delta e)  [Pa]."""
+    return m.H + (m.tinf - m.tau0) * m.delta * wp.exp(-m.delta * e)
+
+
+@wp.func
+def radial_return(bbar_tr: wp.mat33d, e_n: wp.float64, m: MaterialParams):
+    """Return map of the trial state: (deviatoric Kirchhoff s [Pa], bbar_e, e).
+
+    bbar_e is rescaled to det = 1 (plastic flow is isochoric); s is the returned deviator, which
+    lies on the yield surface to the Newton tolerance 1e-10 tau0.
+    """
+    s_tr = m.G * deviator(bbar_tr)
+    norm_tr = frobenius(s_tr)
+    if m.plastic == 0:
+        return s_tr, bbar_tr, e_n
+    f_tr = norm_tr - SQRT_2_3 * yield_stress(e_n, m)
+    if f_tr <= wp.float64(0.0):
+        return s_tr, bbar_tr, e_n
+    ibar = wp.trace(bbar_tr) / wp.float64(3.0)
+    mubar = m.G * ibar
+    two_thirds = wp.float64(2.0) / wp.float64(3.0)
+    dg = f_tr / (wp.float64(2.0) * mubar + two_thirds * hardening_slope(e_n, m))
+    tol = wp.float64(1.0e-10) * m.tau0
+    for _it in range(50):
+        e = e_n + SQRT_2_3 * dg
+        g = norm_tr - wp.float64(2.0) * mubar * dg - SQRT_2_3 * yield_stress(e, m)
+        if wp.abs(g) < tol:
+            break
+        dg += g / (wp.float64(2.0) * mubar + two_thirds * hardening_slope(e, m))
+    s = (wp.float64(1.0) - wp.float64(2.0) * mubar * dg / norm_tr) * s_tr
+    bbar = s / m.G + ibar * identity3()
+    bbar = wp.pow(wp.determinant(bbar), -wp.float64(1.0) / wp.float64(3.0)) * bbar
+    return s, bbar, e_n + SQRT_2_3 * dg
+
+
+@wp.func
+def trial_isochoric_left_cauchy_green(f: wp.mat33d, bbar_n: wp.mat33d) -> wp.mat33d:
+    """bbar_tr = fbar bbar_e,n fbar^T with fbar = det(f)^(-1/3) f."""
+    fbar = wp.pow(wp.determinant(f), -wp.float64(1.0) / wp.float64(3.0)) * f
+    return fbar * bbar_n * wp.transpose(fbar)
+
+
+@wp.func
+def volumetric_pressure(J: wp.float64, m: MaterialParams) -> wp.float64:
+    """p = K (J^2 - 1) / (2J)  [Pa], positive in tension (P-37)."""
+    return m.K * (J * J - wp.float64(1.0)) / (wp.float64(2.0) * J)
+
+
+@wp.func
+def stored_energy_density(J: wp.float64, bbar: wp.mat33d, m: MaterialParams) -> wp.float64:
+    """W [J/m^3 of the initial configuration] (P-34)."""
+    return wp.float64(0.5) * m.G * (wp.trace(bbar) - wp.float64(3.0)) + wp.float64(0.5) * m.K * (
+        wp.float64(0.5) * (J * J - wp.float64(1.0)) - wp.log(J)
+    )
+
+
+@wp.kernel
+def piola_stress(
+    f: wp.array(dtype=wp.mat33d),
+    j: wp.array(dtype=wp.float64),
+    J_n: wp.array(dtype=wp.float64),
+    bbar_n: wp.array(dtype=wp.mat33d),
+    e_n: wp.array(dtype=wp.float64),
+    m: MaterialParams,
+    P: wp.array(dtype=wp.mat33d),
+    p: wp.array(dtype=wp.float64),
+):
+    """Stage stress: first Piola P = (tau / J_n) f^-T w.r.t. the step's reference [Pa], and p [Pa]."""
+    a = wp.tid()
+    fa = f[a]
+    s, bbar, e = radial_return(trial_isochoric_left_cauchy_green(fa, bbar_n[a]), e_n[a], m)
+    J = j[a] * J_n[a]
+    pr = volumetric_pressure(J, m)
+    tau = (J * pr) * identity3() + s
+    P[a] = (tau / J_n[a]) * wp.transpose(wp.inverse(fa))
+    p[a] = pr

@@ -1,0 +1,65 @@
+"""Bonet--Lok kernel correction (METHOD.md §1) and the CFL pair distance (P-30).
+
+L_a = [ sum_b V_b grad w_b(X_a) (x) (X_b - X_a) ]^-1 makes the corrected gradient exact for
+linear fields. Ill-conditioned particles (too few or coplanar neighbours) get a Tikhonov
+regularised inverse and are counted; an isolated particle gets L_a = 0 (no gradient).
+"""
+
+import warp as wp
+
+from kernels.sph import wendland_c2_grad
+from kernels.tensor import frobenius, identity3
+
+wp.set_module_options({"enable_backward": False})
+
+
+@wp.func
+def regularised_inverse(M: wp.mat33d, cond_limit: wp.float64) -> wp.mat33d:
+    """(M^T M + eps^2 I)^-1 M^T with eps = |M| / cond_limit: finite for any M."""
+    eps = frobenius(M) / cond_limit
+    return wp.inverse(wp.transpose(M) * M + (eps * eps) * identity3()) * wp.transpose(M)
+
+
+@wp.kernel
+def correction_matrix(
+    X: wp.array(dtype=wp.vec3d),
+    V: wp.array(dtype=wp.float64),
+    neighbours: wp.array2d(dtype=wp.int32),
+    count: wp.array(dtype=wp.int32),
+    h: wp.float64,
+    cond_limit: wp.float64,
+    L: wp.array(dtype=wp.mat33d),
+    cond: wp.array(dtype=wp.float64),
+    min_distance: wp.array(dtype=wp.float64),
+    n_regularised: wp.array(dtype=wp.int32),
+):
+    """L_a, its Frobenius condition number |M||L|, and min_b |X_a - X_b| [m]."""
+    a = wp.tid()
+    xa = X[a]
+    M = wp.mat33d()
+    dmin = wp.float64(1.0e30)
+    for k in range(count[a]):
+        b = neighbours[a, k]
+        d = xa - X[b]
+        M += V[b] * wp.outer(wendland_c2_grad(d, h), -d)
+        dmin = wp.min(dmin, wp.length(d))
+    min_distance[a] = dmin
+    norm_m = frobenius(M)
+    if norm_m == wp.float64(0.0):
+        L[a] = wp.mat33d()
+        cond[a] = wp.float64(1.0e30)
+        wp.atomic_add(n_regularised, 0, 1)
+        return
+    # |det M| against |M|^3 / cond_limit^3 detects near-singular M before inverting it
+    det_m = wp.determinant(M)
+    limit = norm_m / cond_limit
+    inv = wp.mat33d()
+    if wp.abs(det_m) > limit * limit * limit:
+        inv = wp.inverse(M)
+    c = norm_m * frobenius(inv)
+    if wp.abs(det_m) <= limit * limit * limit or c > cond_limit:
+        inv = regularised_inverse(M, cond_limit)
+        c = norm_m * frobenius(inv)
+        wp.atomic_add(n_regularised, 0, 1)
+    L[a] = inv
+    cond[a] = c

@@ -1,0 +1,104 @@
+"""Right-hand sides of the conservation laws (P-18..26, METHOD.md §2-3), one neighbour pass.
+
+With gw = grad w_b(X_a) and the pair vectors of P-22 kept implicit,
+- central momentum flux:  sum_b V_a V_b (P_a L_a + P_b L_b) gw   (equal and opposite pairs)
+- upwind momentum term:   D^p_ab = S^p_ab (v^R - v^L),
+  S^p_ab = 1/2 rho_ave |g_skew| [c_p n (x) n + c_s (I - n (x) n)],  g_skew = V_a V_b (L_a + L_b) gw
+- volume map:             V_a dj/dt = h_a : V_a (grad v)_a + sum_b S^j_ab (p^R - p^L),
+  S^j_ab = |g_skew| / (2 rho_ave c_p)   (Runcie et al. 2022, Eq. 64; METHOD.md §3 decision)
+- area map (P-20):        dh/dt = f_a x (grad v)_a
+with linear reconstruction U^L = U_a + 1/2 (grad U)_a (X_b - X_a), U^R = U_b - 1/2 (grad U)_b (X_b - X_a).
+"""
+
+import warp as wp
+
+from kernels.sph import wendland_c2_grad
+from kernels.tensor import tensor_cross
+
+wp.set_module_options({"enable_backward": False})
+
+
+@wp.struct
+class WaveSpeeds:
+    """Elastic wave speeds [m/s] and reference density [kg/m^3] of the upwind terms."""
+
+    rho0: wp.float64
+    cp: wp.float64
+    cs: wp.float64
+
+
+@wp.struct
+class Stabilisation:
+    """Switches of the upwind terms (1 on, 0 off) and the reconstruction order (1 linear, 0 constant)."""
+
+    momentum: wp.int32
+    volume: wp.int32
+    linear: wp.float64
+
+
+@wp.func
+def momentum_dissipation(
+    gs_norm: wp.float64, rho_ave: wp.float64, n: wp.vec3d, jump: wp.vec3d, waves: WaveSpeeds
+) -> wp.vec3d:
+    """D^p_ab = 1/2 rho_ave |g_skew| [c_p (n.dv) n + c_s (dv - (n.dv) n)]  [N]."""
+    normal = wp.dot(n, jump) * n
+    return (wp.float64(0.5) * rho_ave * gs_norm) * (waves.cp * normal + waves.cs * (jump - normal))
+
+
+@wp.kernel
+def conservation_rates(
+    X: wp.array(dtype=wp.vec3d),
+    V: wp.array(dtype=wp.float64),
+    J_n: wp.array(dtype=wp.float64),
+    L: wp.array(dtype=wp.mat33d),
+    neighbours: wp.array2d(dtype=wp.int32),
+    count: wp.array(dtype=wp.int32),
+    h_smooth: wp.float64,
+    waves: WaveSpeeds,
+    stab: Stabilisation,
+    v: wp.array(dtype=wp.vec3d),
+    P: wp.array(dtype=wp.mat33d),
+    p: wp.array(dtype=wp.float64),
+    grad_v: wp.array(dtype=wp.mat33d),
+    grad_p: wp.array(dtype=wp.vec3d),
+    f: wp.array(dtype=wp.mat33d),
+    h: wp.array(dtype=wp.mat33d),
+    force: wp.array(dtype=wp.vec3d),
+    upwind_force: wp.array(dtype=wp.vec3d),
+    dh_dt: wp.array(dtype=wp.mat33d),
+    dj_dt: wp.array(dtype=wp.float64),
+):
+    """Force on a [N] (central + D^p), its upwind part, dh/dt [1/s] and dj/dt [1/s]."""
+    a = wp.tid()
+    xa = X[a]
+    Va = V[a]
+    La = L[a]
+    PLa = P[a] * La
+    va = v[a]
+    pa = p[a]
+    Ga = grad_v[a]
+    gpa = grad_p[a]
+    rho_a = waves.rho0 / J_n[a]
+    half_lin = wp.float64(0.5) * stab.linear
+    central = wp.vec3d()
+    upwind = wp.vec3d()
+    vol = wp.float64(0.0)
+    for k in range(count[a]):
+        b = neighbours[a, k]
+        dX = X[b] - xa
+        gw = wendland_c2_grad(-dX, h_smooth)
+        VV = Va * V[b]
+        central += VV * (PLa * gw + P[b] * (L[b] * gw))
+        if stab.momentum != 0 or stab.volume != 0:
+            gs_norm = VV * wp.length((La + L[b]) * gw)
+            rho_ave = wp.float64(0.5) * (rho_a + waves.rho0 / J_n[b])
+            if stab.momentum != 0:
+                jump = (v[b] - half_lin * (grad_v[b] * dX)) - (va + half_lin * (Ga * dX))
+                upwind += momentum_dissipation(gs_norm, rho_ave, wp.normalize(dX), jump, waves)
+            if stab.volume != 0:
+                jump_p = (p[b] - half_lin * wp.dot(grad_p[b], dX)) - (pa + half_lin * wp.dot(gpa, dX))
+                vol += gs_norm / (wp.float64(2.0) * rho_ave * waves.cp) * jump_p
+    force[a] = central + upwind
+    upwind_force[a] = upwind
+    dh_dt[a] = tensor_cross(f[a], Ga)
+    dj_dt[a] = wp.ddot(h[a], Ga) + vol / Va

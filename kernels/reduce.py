@@ -1,0 +1,55 @@
+"""Deterministic reductions: each thread sums a fixed contiguous chunk, in index order.
+
+No float atomics anywhere, so a sum is the same on every run of a device. The host (or a
+single-thread kernel) adds the few chunk partials in a fixed order.
+"""
+
+from typing import Any
+
+import warp as wp
+
+wp.set_module_options({"enable_backward": False})
+
+
+@wp.kernel
+def chunk_sum(q: wp.array(dtype=Any), n: wp.int32, chunk: wp.int32, partial: wp.array(dtype=Any)):
+    """partial[c] = sum of q[c*chunk : (c+1)*chunk] (q of float64, vec3d or mat33d)."""
+    c = wp.tid()
+    start = c * chunk
+    if start >= n:
+        return
+    end = wp.min(start + chunk, n)
+    s = q[start]
+    for i in range(start + 1, end):
+        s += q[i]
+    partial[c] = s
+
+
+@wp.kernel
+def chunk_min(q: wp.array(dtype=wp.float64), n: wp.int32, chunk: wp.int32, partial: wp.array(dtype=wp.float64)):
+    """partial[c] = min of q over chunk c."""
+    c = wp.tid()
+    start = c * chunk
+    if start >= n:
+        return
+    end = wp.min(start + chunk, n)
+    s = q[start]
+    for i in range(start + 1, end):
+        s = wp.min(s, q[i])
+    partial[c] = s
+
+
+@wp.kernel
+def cfl_time_step(
+    partial_min: wp.array(dtype=wp.float64),
+    n_chunks: wp.int32,
+    alpha: wp.float64,
+    cp: wp.float64,
+    dt_max: wp.float64,
+    dt: wp.array(dtype=wp.float64),
+):
+    """dt = min(alpha min_ab |X_a - X_b| / c_p, dt_max)  [s] (P-30), one thread."""
+    s = partial_min[0]
+    for c in range(1, n_chunks):
+        s = wp.min(s, partial_min[c])
+    dt[0] = wp.min(alpha * s / cp, dt_max)

@@ -1,0 +1,25 @@
+"""warp-sph: Updated Lagrangian upwind SPH for metal forming, on NVIDIA Warp (CPU and GPU)."""
+
+from warp_sph.errors import InputError, SimulationError
+from warp_sph.material import Material
+from warp_sph.particles import Body, SymmetryPlane, box, cylinder, from_surface
+from warp_sph.scene import PrescribedVelocity, Scene
+from warp_sph.settings import SolverSettings
+from warp_sph.stepper import Simulation
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "Body",
+    "InputError",
+    "Material",
+    "PrescribedVelocity",
+    "Scene",
+    "Simulation",
+    "SimulationError",
+    "SolverSettings",
+    "SymmetryPlane",
+    "box",
+    "cylinder",
+    "from_surface",
+]

@@ -1,0 +1,104 @@
+"""A scene: body, material, boundary conditions and initial velocity (METHOD.md §6)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from warp_sph.errors import InputError
+from warp_sph.material import Material
+from warp_sph.particles import Body, SymmetryPlane
+
+VelocityLaw = Callable[[float], Sequence[float]]
+
+
+@dataclass
+class PrescribedVelocity:
+    """Velocity prescribed on a particle set, some or all components, as a function of time.
+
+    Attributes:
+        name: Label of the set (its reaction force is reported under this name).
+        selection: Boolean mask over the particles, shape (N,), or a function of the reference
+            positions (N, 3) [m] returning one.
+        velocity: Constant velocity [m/s] (3 numbers), a function of time t [s] returning one, or an
+            array (n_selected, 3) of constant velocities, one per selected particle.
+        components: Which of x, y, z are prescribed; the others stay free.
+    """
+
+    name: str
+    selection: np.ndarray | Callable[[np.ndarray], np.ndarray]
+    velocity: Sequence[float] | VelocityLaw
+    components: tuple[bool, bool, bool] = (True, True, True)
+
+    def mask(self, positions: np.ndarray) -> np.ndarray:
+        """The selected particles as a boolean mask."""
+        sel = self.selection(positions) if callable(self.selection) else self.selection
+        sel = np.asarray(sel, dtype=bool).reshape(-1)
+        if sel.shape != (len(positions),):
+            raise InputError(f"prescribed velocity '{self.name}': the selection must have one entry per particle.")
+        if not sel.any():
+            raise InputError(f"prescribed velocity '{self.name}' selects no particle: check its selection.")
+        return sel
+
+    @property
+    def per_particle(self) -> bool:
+        """True when the velocity is an array of one constant velocity per selected particle."""
+        return not callable(self.velocity) and np.ndim(self.velocity) == 2
+
+    def value(self, t: float) -> np.ndarray:
+        """Uniform velocity [m/s] at time t [s] (zero for a per-particle velocity)."""
+        if self.per_particle:
+            return np.zeros(3)
+        v = self.velocity(t) if callable(self.velocity) else self.velocity
+        v = np.asarray(v, dtype=float).reshape(-1)
+        if v.shape != (3,) or not np.all(np.isfinite(v)):
+            raise InputError(f"prescribed velocity '{self.name}' must give 3 finite numbers [m/s], got {v}.")
+        return v
+
+    @property
+    def component_bits(self) -> int:
+        """Bitmask of the prescribed components (bit 0 = x)."""
+        return sum(1 << i for i, c in enumerate(self.components) if c)
+
+
+@dataclass
+class Scene:
+    """Everything that defines a problem apart from numerical settings.
+
+    Attributes:
+        body: The particles.
+        material: Their material.
+        symmetry_planes: Extra symmetry planes (those the body was aligned with are included).
+        prescribed: Prescribed velocities on particle sets.
+        initial_velocity: (N, 3) array [m/s], or a function of the positions (N, 3) [m] giving one.
+        name: Scene label.
+    """
+
+    body: Body
+    material: Material
+    symmetry_planes: list[SymmetryPlane] = field(default_factory=list)
+    prescribed: list[PrescribedVelocity] = field(default_factory=list)
+    initial_velocity: np.ndarray | Callable[[np.ndarray], np.ndarray] | None = None
+    name: str = "scene"
+
+    @property
+    def planes(self) -> list[SymmetryPlane]:
+        """All symmetry planes, without duplicates."""
+        out: list[SymmetryPlane] = []
+        for p in [*self.body.symmetry_planes, *self.symmetry_planes]:
+            if p not in out:
+                out.append(p)
+        return out
+
+    def velocity0(self) -> np.ndarray:
+        """Initial velocity [m/s], shape (N, 3)."""
+        x = self.body.positions
+        if self.initial_velocity is None:
+            return np.zeros_like(x)
+        v = self.initial_velocity(x) if callable(self.initial_velocity) else self.initial_velocity
+        v = np.asarray(v, dtype=float)
+        if v.shape != x.shape:
+            raise InputError(f"initial velocity has shape {v.shape}, expected {x.shape}.")
+        return v

@@ -1,0 +1,58 @@
+"""Solver settings (METHOD.md §1, §3, §4) with validation."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal
+
+from warp_sph.errors import InputError
+
+
+@dataclass
+class SolverSettings:
+    """Numerical settings of a run.
+
+    Attributes:
+        device: Warp device, ``"cpu"`` or ``"cuda:0"``.
+        h_over_dx: Smoothing length over particle spacing [-] (support radius 2h).
+        cfl: CFL number alpha of P-30 [-].
+        momentum_dissipation: Upwind term D^p of the momentum equation on/off.
+        volume_dissipation: Upwind term D^j of the volume map on/off.
+        reconstruction: ``"linear"`` (MUSCL, default) or ``"constant"`` states at the pair midpoint.
+        angular_momentum_projection: Remove the net torque of D^p (only for unconstrained bodies).
+        neighbour_capacity: Initial neighbour-list width K; 0 picks one from h/dx. It grows on overflow.
+        cond_limit: Condition number of M_a above which L_a is regularised [-].
+        dt_max: Upper bound on the time step [s].
+        health_check_interval: Check for NaN, J <= 0, det F <= 0 every this many steps.
+        grid_dim: Hash-grid cells per axis; 0 picks one from the body size.
+    """
+
+    device: str = "cpu"
+    h_over_dx: float = 1.3
+    cfl: float = 0.3
+    momentum_dissipation: bool = True
+    volume_dissipation: bool = True
+    reconstruction: Literal["linear", "constant"] = "linear"
+    angular_momentum_projection: bool = False
+    neighbour_capacity: int = 0
+    cond_limit: float = 1.0e8
+    dt_max: float = math.inf
+    health_check_interval: int = 1
+    grid_dim: int = 0
+
+    def __post_init__(self) -> None:
+        if not (0.5 <= self.h_over_dx <= 4.0):
+            raise InputError(f"h_over_dx = {self.h_over_dx} is outside [0.5, 4]: the method is tuned for 1.3.")
+        if not (0.0 < self.cfl <= 1.0):
+            raise InputError(f"cfl = {self.cfl} must lie in (0, 1]: the paper uses 0.3.")
+        if self.reconstruction not in ("linear", "constant"):
+            raise InputError(f"reconstruction '{self.reconstruction}' unknown: use 'linear' or 'constant'.")
+        if self.neighbour_capacity < 0:
+            raise InputError("neighbour_capacity must be >= 0 (0 picks one from h/dx).")
+        if self.health_check_interval < 1:
+            raise InputError("health_check_interval must be >= 1 step.")
+        if not self.dt_max > 0:
+            raise InputError(f"dt_max = {self.dt_max} s must be positive.")
+        if not self.cond_limit > 1:
+            raise InputError(f"cond_limit = {self.cond_limit} must exceed 1.")

@@ -1,0 +1,91 @@
+"""Per-particle arrays on the device, float64 (METHOD.md §2)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+
+import numpy as np
+import warp as wp
+
+
+@dataclass
+class ParticleState:
+    """State of the particles, each array of length N on one device.
+
+    Committed at t_n: ``X`` reference positions [m], ``v_n`` velocity [m/s], ``F``, ``H``, ``J``
+    deformation gradient, area map, volume map [-], ``V`` volume J V0 [m^3], ``bbar_e``
+    isochoric elastic left Cauchy--Green tensor and ``e_p`` equivalent plastic strain (history).
+    Stage values: ``x`` [m], ``v`` [m/s], incremental maps ``f``, ``h``, ``j`` [-].
+    Constant: ``mass`` [kg], ``V0`` [m^3].
+    Scratch of a stage: ``L`` correction matrix, ``P`` first Piola stress [Pa], ``p`` pressure
+    [Pa], ``grad_v`` [1/s], ``grad_p`` [Pa/m], ``force`` [N], ``upwind_force`` [N],
+    ``dh_dt`` [1/s], ``dj_dt`` [1/s]; ``reaction`` constraint force of the step [N];
+    ``cond`` condition number of L [-]; ``min_distance`` nearest-neighbour distance [m].
+    """
+
+    X: wp.array
+    x: wp.array
+    v_n: wp.array
+    v: wp.array
+    F: wp.array
+    H: wp.array
+    J: wp.array
+    V: wp.array
+    V0: wp.array
+    mass: wp.array
+    f: wp.array
+    h: wp.array
+    j: wp.array
+    bbar_e: wp.array
+    e_p: wp.array
+    L: wp.array
+    cond: wp.array
+    min_distance: wp.array
+    P: wp.array
+    p: wp.array
+    grad_v: wp.array
+    grad_p: wp.array
+    force: wp.array
+    upwind_force: wp.array
+    dh_dt: wp.array
+    dj_dt: wp.array
+    reaction: wp.array
+
+    @classmethod
+    def create(
+        cls, positions: np.ndarray, volumes: np.ndarray, rho0: float, velocity: np.ndarray, device: str
+    ) -> ParticleState:
+        """Initial state: undeformed (F = H = I, J = 1, bbar_e = I, e_p = 0)."""
+        n = len(positions)
+        eye = np.tile(np.eye(3), (n, 1, 1))
+
+        def vec(a: np.ndarray) -> wp.array:
+            return wp.array(np.ascontiguousarray(a, dtype=np.float64), dtype=wp.vec3d, device=device)
+
+        def mat(a: np.ndarray) -> wp.array:
+            return wp.array(np.ascontiguousarray(a, dtype=np.float64), dtype=wp.mat33d, device=device)
+
+        def sca(a: np.ndarray) -> wp.array:
+            return wp.array(np.ascontiguousarray(a, dtype=np.float64), dtype=wp.float64, device=device)
+
+        zeros3 = np.zeros((n, 3))
+        return cls(
+            X=vec(positions), x=vec(positions), v_n=vec(velocity), v=vec(velocity),
+            F=mat(eye), H=mat(eye), J=sca(np.ones(n)), V=sca(volumes), V0=sca(volumes),
+            mass=sca(rho0 * volumes), f=mat(eye), h=mat(eye), j=sca(np.ones(n)),
+            bbar_e=mat(eye), e_p=sca(np.zeros(n)),
+            L=mat(eye), cond=sca(np.ones(n)), min_distance=sca(np.zeros(n)),
+            P=mat(np.zeros((n, 3, 3))), p=sca(np.zeros(n)), grad_v=mat(np.zeros((n, 3, 3))),
+            grad_p=vec(zeros3), force=vec(zeros3), upwind_force=vec(zeros3),
+            dh_dt=mat(np.zeros((n, 3, 3))), dj_dt=sca(np.zeros(n)), reaction=vec(zeros3),
+        )  # fmt: skip
+
+    def numpy(self) -> dict[str, np.ndarray]:
+        """Host copies of every array."""
+        return {f.name: getattr(self, f.name).numpy() for f in fields(self)}
+
+    def load(self, arrays: dict[str, np.ndarray]) -> None:
+        """Overwrite the arrays from host copies (e.g. a checkpoint)."""
+        for f in fields(self):
+            if f.name in arrays:
+                getattr(self, f.name).assign(arrays[f.name])

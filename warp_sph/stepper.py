@@ -1,0 +1,431 @@
+"""The Updated Lagrangian upwind SPH stepper (METHOD.md §4), the same code on every Warp device.
+
+A step:
+  1. neighbours of the reference configuration X = x^n (hash grid), correction matrices L_a,
+     the CFL time step (P-30);
+  2. three SSP-RK3 stages, each: stress from the frozen history (§5), corrected gradients of v
+     and p, conservation-law rates with upwind dissipation (§2-3), optional angular-momentum
+     projection, stage update with constraints (§6);
+  3. commit: F, H, J, history, volumes, new reference; f = h = I, j = 1.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+import warp as wp
+
+from kernels import angular, constitutive, correction, diagnostics, fluxes, gradients, integrate, neighbours, reduce
+from warp_sph.errors import InputError, SimulationError
+from warp_sph.scene import Scene
+from warp_sph.settings import SolverSettings
+from warp_sph.state import ParticleState
+
+# Shu--Osher SSP-RK3: (A, B, weight in the full step, stage evaluation time / dt, stage output time / dt)
+SSP_RK3 = (
+    (0.0, 1.0, 1.0 / 6.0, 0.0, 1.0),
+    (0.75, 0.25, 1.0 / 6.0, 1.0, 0.5),
+    (1.0 / 3.0, 2.0 / 3.0, 2.0 / 3.0, 0.5, 1.0),
+)
+
+
+def resolve_device(name: str) -> str:
+    """Check that a Warp device exists; raise InputError naming the available ones otherwise."""
+    wp.init()
+    available = [d.alias for d in wp.get_devices()]
+    if name not in available:
+        raise InputError(f"device '{name}' is not available here: use one of {', '.join(available)}.")
+    return name
+
+
+def material_params(material) -> constitutive.MaterialParams:
+    """The kernel-side struct of a :class:`~warp_sph.material.Material`."""
+    m = constitutive.MaterialParams()
+    m.K = material.K
+    m.G = material.G
+    m.tau0 = material.tau0 if material.plastic else 1.0e300
+    m.H = material.H
+    m.tinf = material.saturation_stress if material.plastic else 1.0e300
+    m.delta = material.delta
+    m.plastic = 1 if material.plastic else 0
+    return m
+
+
+@dataclass
+class StepInfo:
+    """What the last step did: time step [s], neighbour counts, regularised L count."""
+
+    dt: float = 0.0
+    max_neighbours: int = 0
+    capacity: int = 0
+    regularised: int = 0
+    regrowths: int = 0
+
+
+class Simulation:
+    """A run of one scene with given settings on one device.
+
+    Example:
+        >>> sim = Simulation(scene, SolverSettings(device="cpu"))
+        >>> sim.run(end_time=1e-5)
+    """
+
+    def __init__(self, scene: Scene, settings: SolverSettings | None = None) -> None:
+        self.scene = scene
+        self.settings = settings or SolverSettings()
+        self.device = resolve_device(self.settings.device)
+        body, mat = scene.body, scene.material
+        self.n = body.count
+        self.dx = body.dx
+        self.h = self.settings.h_over_dx * body.dx
+        self.support = 2.0 * self.h
+        self.material = mat
+        self.params = material_params(mat)
+        d = self.device
+
+        self.state = ParticleState.create(body.positions, body.volumes, mat.rho0, scene.velocity0(), d)
+        self.t = 0.0
+        self.step_count = 0
+        self.info = StepInfo()
+
+        # neighbours: capacity from the lattice count in the support sphere, grown on overflow
+        r = self.support / body.dx
+        self.capacity = self.settings.neighbour_capacity or int(math.ceil(1.3 * 4.0 / 3.0 * math.pi * r**3)) + 8
+        self._alloc_neighbours(self.capacity)
+        extent = body.positions.max(axis=0) - body.positions.min(axis=0)
+        dim = self.settings.grid_dim or int(np.clip(np.ceil(extent.max() / self.support) + 4, 8, 128))
+        self.grid = wp.HashGrid(dim, dim, dim, device=d, dtype=wp.float64)
+        self.max_count = wp.zeros(1, dtype=wp.int32, device=d)
+        self.n_regularised = wp.zeros(1, dtype=wp.int32, device=d)
+        self.first_bad = wp.zeros(1, dtype=wp.int32, device=d)
+
+        # deterministic reductions: fixed chunks
+        self.n_chunks = min(1024, self.n)
+        self.chunk = -(-self.n // self.n_chunks)
+        self.n_chunks = -(-self.n // self.chunk)
+        self.partial_min = wp.zeros(self.n_chunks, dtype=wp.float64, device=d)
+        self.dt = wp.zeros(1, dtype=wp.float64, device=d)
+
+        # angular-momentum projection buffers
+        self._ang = {
+            "p_mass": wp.zeros(self.n_chunks, dtype=wp.float64, device=d),
+            "p_first": wp.zeros(self.n_chunks, dtype=wp.vec3d, device=d),
+            "p_inertia": wp.zeros(self.n_chunks, dtype=wp.mat33d, device=d),
+            "p_torque": wp.zeros(self.n_chunks, dtype=wp.vec3d, device=d),
+            "p_force": wp.zeros(self.n_chunks, dtype=wp.vec3d, device=d),
+            "centroid": wp.zeros(1, dtype=wp.vec3d, device=d),
+            "multiplier": wp.zeros(1, dtype=wp.vec3d, device=d),
+        }
+
+        self.waves = fluxes.WaveSpeeds()
+        self.waves.rho0, self.waves.cp, self.waves.cs = mat.rho0, mat.cp, mat.cs
+        self.stab = fluxes.Stabilisation()
+        self.stab.momentum = int(self.settings.momentum_dissipation)
+        self.stab.volume = int(self.settings.volume_dissipation)
+        self.stab.linear = 1.0 if self.settings.reconstruction == "linear" else 0.0
+        self._build_constraints()
+
+    # ------------------------------------------------------------------ set-up
+    def _alloc_neighbours(self, capacity: int) -> None:
+        self.capacity = capacity
+        self.neighbours = wp.zeros((self.n, capacity), dtype=wp.int32, device=self.device)
+        self.count = wp.zeros(self.n, dtype=wp.int32, device=self.device)
+
+    def _build_constraints(self) -> None:
+        d, x0 = self.device, self.scene.body.positions
+        planes = self.scene.planes
+        mask = np.zeros(self.n, dtype=np.int32)
+        for k, pl in enumerate(planes):
+            on = np.abs(x0 @ pl.normal - pl.offset) < 1e-6 * self.dx
+            mask[on] |= 1 << k
+        group = np.full(self.n, -1, dtype=np.int32)
+        particle_velocity = np.zeros((self.n, 3))
+        self.group_masks = {}
+        for g, pv in enumerate(self.scene.prescribed):
+            sel = pv.mask(x0)
+            if np.any(group[sel] >= 0):
+                raise InputError(f"prescribed velocity '{pv.name}' overlaps another set: give disjoint selections.")
+            group[sel] = g
+            self.group_masks[pv.name] = sel
+            if pv.per_particle:
+                vel = np.asarray(pv.velocity, dtype=float)
+                if vel.shape != (int(sel.sum()), 3):
+                    raise InputError(
+                        f"prescribed velocity '{pv.name}': {vel.shape} velocities for {int(sel.sum())} particles; "
+                        "give one (vx, vy, vz) per selected particle."
+                    )
+                particle_velocity[sel] = vel
+        c = integrate.Constraints()
+        c.plane_mask = wp.array(mask, dtype=wp.int32, device=d)
+        c.plane_normal = wp.array(np.array([p.normal for p in planes] or [[0.0, 0, 0]]), dtype=wp.vec3d, device=d)
+        c.plane_offset = wp.array(np.array([p.offset for p in planes] or [0.0]), dtype=wp.float64, device=d)
+        c.n_planes = len(planes)
+        c.group = wp.array(group, dtype=wp.int32, device=d)
+        ng = max(1, len(self.scene.prescribed))
+        c.group_velocity = wp.zeros(ng, dtype=wp.vec3d, device=d)
+        bits = [pv.component_bits for pv in self.scene.prescribed] or [0]
+        c.group_components = wp.array(np.array(bits, dtype=np.int32), dtype=wp.int32, device=d)
+        c.particle_velocity = wp.array(particle_velocity, dtype=wp.vec3d, device=d)
+        self.constraints = c
+        self._group_velocity_host = np.zeros((ng, 3))
+        # the initial velocity honours the constraints
+        v0 = self.state.v.numpy()
+        for k, pl in enumerate(planes):
+            on = (mask >> k) & 1 == 1
+            v0[on] -= np.outer(v0[on] @ pl.normal, pl.normal)
+        for g, pv in enumerate(self.scene.prescribed):
+            sel = group == g
+            val = pv.value(0.0) + particle_velocity[sel]
+            for i, on in enumerate(pv.components):
+                if on:
+                    v0[sel, i] = val[:, i]
+        self.state.v.assign(v0)
+        self.state.v_n.assign(v0)
+
+    # ------------------------------------------------------------------ the step
+    def step(self) -> None:
+        """Advance one time step (METHOD.md §4)."""
+        self.update_neighbours()  # §1: reference configuration of this step
+        self.state.reaction.zero_()
+        dt = self.info.dt
+        for A, B, W, _t_eval, t_out in SSP_RK3:
+            self._stress()  # §5: constitutive update from the history frozen at t_n
+            self._gradients()  # P-17/P-19: grad v, grad p
+            self._rates()  # P-18, P-20, P-21 with D^p, D^j
+            if self.settings.angular_momentum_projection:
+                self._project_angular_momentum()  # §3
+            self._set_prescribed_velocity(self.t + t_out * dt)  # §6
+            self._rk_update(A, B, W)  # P-27..29 and constraints
+        self._commit()  # F, H, J, history, V, X
+        self.t += dt
+        self.step_count += 1
+        if self.step_count % self.settings.health_check_interval == 0:
+            self.check_health()
+
+    def update_neighbours(self) -> None:
+        """Neighbour lists, correction matrices L_a and the time step of the current reference X."""
+        s, d = self.state, self.device
+        self.grid.build(s.X, self.support)
+        regrowths = 0
+        while True:
+            self.max_count.zero_()
+            wp.launch(
+                neighbours.build_neighbour_list,
+                dim=self.n,
+                inputs=[self.grid.id, s.X, self.support, self.capacity],
+                outputs=[self.neighbours, self.count, self.max_count],
+                device=d,
+            )
+            max_count = int(self.max_count.numpy()[0])
+            if max_count <= self.capacity:
+                break
+            self._alloc_neighbours(int(math.ceil(1.25 * max_count)))  # grow and redo: never truncate
+            regrowths += 1
+        self.n_regularised.zero_()
+        wp.launch(
+            correction.correction_matrix,
+            dim=self.n,
+            inputs=[s.X, s.V, self.neighbours, self.count, self.h, self.settings.cond_limit],
+            outputs=[s.L, s.cond, s.min_distance, self.n_regularised],
+            device=d,
+        )
+        wp.launch(
+            reduce.chunk_min, dim=self.n_chunks, inputs=[s.min_distance, self.n, self.chunk, self.partial_min], device=d
+        )
+        wp.launch(
+            reduce.cfl_time_step,
+            dim=1,
+            inputs=[self.partial_min, self.n_chunks, self.settings.cfl, self.material.cp, self.settings.dt_max],
+            outputs=[self.dt],
+            device=d,
+        )
+        dt = float(self.dt.numpy()[0])
+        if not (dt > 0 and math.isfinite(dt)):
+            dt = (
+                self.settings.dt_max
+                if math.isfinite(self.settings.dt_max)
+                else self.settings.cfl * self.dx / self.material.cp
+            )
+            self.dt.fill_(dt)
+        self.info = StepInfo(dt, max_count, self.capacity, int(self.n_regularised.numpy()[0]), regrowths)
+
+    def _stress(self) -> None:
+        s = self.state
+        wp.launch(
+            constitutive.piola_stress,
+            dim=self.n,
+            inputs=[s.f, s.j, s.J, s.bbar_e, s.e_p, self.params],
+            outputs=[s.P, s.p],
+            device=self.device,
+        )
+
+    def _gradients(self) -> None:
+        s = self.state
+        wp.launch(
+            gradients.velocity_and_pressure_gradients,
+            dim=self.n,
+            inputs=[s.X, s.V, s.L, self.neighbours, self.count, self.h, s.v, s.p],
+            outputs=[s.grad_v, s.grad_p],
+            device=self.device,
+        )
+
+    def _rates(self) -> None:
+        s = self.state
+        wp.launch(
+            fluxes.conservation_rates,
+            dim=self.n,
+            inputs=[s.X, s.V, s.J, s.L, self.neighbours, self.count, self.h, self.waves, self.stab,
+                    s.v, s.P, s.p, s.grad_v, s.grad_p, s.f, s.h],
+            outputs=[s.force, s.upwind_force, s.dh_dt, s.dj_dt],
+            device=self.device,
+        )  # fmt: skip
+
+    def _project_angular_momentum(self) -> None:
+        s, a, d = self.state, self._ang, self.device
+        wp.launch(
+            angular.angular_moments,
+            dim=self.n_chunks,
+            inputs=[s.mass, s.x, s.upwind_force, self.n, self.chunk],
+            outputs=[a["p_mass"], a["p_first"], a["p_inertia"], a["p_torque"], a["p_force"]],
+            device=d,
+        )
+        wp.launch(
+            angular.angular_multiplier,
+            dim=1,
+            inputs=[a["p_mass"], a["p_first"], a["p_inertia"], a["p_torque"], a["p_force"], self.n_chunks],
+            outputs=[a["centroid"], a["multiplier"]],
+            device=d,
+        )
+        wp.launch(
+            angular.apply_angular_correction,
+            dim=self.n,
+            inputs=[s.mass, s.x, a["centroid"], a["multiplier"]],
+            outputs=[s.force],
+            device=d,
+        )
+
+    def _set_prescribed_velocity(self, t: float) -> None:
+        if not self.scene.prescribed:
+            return
+        for g, pv in enumerate(self.scene.prescribed):
+            self._group_velocity_host[g] = pv.value(t)
+        self.constraints.group_velocity.assign(self._group_velocity_host)
+
+    def _rk_update(self, A: float, B: float, W: float) -> None:
+        s = self.state
+        coef = integrate.StageCoefficients()
+        coef.A, coef.B, coef.W = A, B, W
+        wp.launch(
+            integrate.rk_stage_update,
+            dim=self.n,
+            inputs=[coef, self.dt, s.mass, s.v_n, s.X, s.force, s.grad_v, s.dh_dt, s.dj_dt, self.constraints],
+            outputs=[s.v, s.x, s.f, s.h, s.j, s.reaction],
+            device=self.device,
+        )
+
+    def _commit(self) -> None:
+        s = self.state
+        wp.launch(
+            integrate.commit_step,
+            dim=self.n,
+            inputs=[self.params, s.V0, s.x, s.v, s.f, s.h, s.j],
+            outputs=[s.X, s.v_n, s.F, s.H, s.J, s.V, s.bbar_e, s.e_p],
+            device=self.device,
+        )
+
+    # ------------------------------------------------------------------ driving
+    def run(
+        self,
+        end_time: float | None = None,
+        steps: int | None = None,
+        callback: Callable[[Simulation], None] | None = None,
+        every: int = 1,
+    ) -> None:
+        """Step until ``end_time`` [s] or for ``steps`` steps, calling ``callback(sim)`` every ``every`` steps."""
+        if end_time is None and steps is None:
+            raise InputError("run() needs end_time [s] or steps.")
+        target = self.step_count + steps if steps is not None else None
+        while True:
+            if target is not None and self.step_count >= target:
+                break
+            if end_time is not None and self.t >= end_time * (1 - 1e-12):
+                break
+            self.step()
+            if callback is not None and self.step_count % every == 0:
+                callback(self)
+
+    def check_health(self) -> None:
+        """Stop with a SimulationError naming step, time, particle and position on NaN, J <= 0 or det F <= 0."""
+        s = self.state
+        self.first_bad.fill_(self.n)
+        wp.launch(
+            diagnostics.check_health,
+            dim=self.n,
+            inputs=[s.X, s.v_n, s.F, s.J],
+            outputs=[self.first_bad],
+            device=self.device,
+        )
+        bad = int(self.first_bad.numpy()[0])
+        if bad < self.n:
+            pos = s.X.numpy()[bad]
+            J = float(s.J.numpy()[bad])
+            raise SimulationError(
+                f"unstable at step {self.step_count}, t = {self.t:.6e} s: particle {bad} at "
+                f"({pos[0]:.4e}, {pos[1]:.4e}, {pos[2]:.4e}) m has J = {J:.4e} or a non-finite state. "
+                f"Likely causes: time step too large (cfl = {self.settings.cfl}), too few neighbours "
+                f"(max {self.info.max_neighbours}), or a boundary moving too fast for dt = {self.info.dt:.3e} s."
+            )
+
+    # ------------------------------------------------------------------ diagnostics
+    def energies(self) -> dict[str, float]:
+        """Kinetic and stored elastic energy of the modelled part [J] at t_n."""
+        s, d = self.state, self.device
+        ke = wp.zeros(self.n, dtype=wp.float64, device=d)
+        se = wp.zeros(self.n, dtype=wp.float64, device=d)
+        wp.launch(
+            diagnostics.particle_energies,
+            dim=self.n,
+            inputs=[self.params, s.mass, s.V0, s.v_n, s.J, s.bbar_e],
+            outputs=[ke, se],
+            device=d,
+        )
+        return {"kinetic": float(np.sum(ke.numpy())), "elastic": float(np.sum(se.numpy()))}
+
+    def linear_momentum(self) -> np.ndarray:
+        """Total linear momentum [kg m/s]."""
+        return np.sum(self.state.mass.numpy()[:, None] * self.state.v_n.numpy(), axis=0)
+
+    def angular_momentum(self, origin: np.ndarray | None = None) -> np.ndarray:
+        """Total angular momentum about ``origin`` (default the centroid) [kg m^2/s]."""
+        m, x, v = self.state.mass.numpy(), self.state.X.numpy(), self.state.v_n.numpy()
+        o = np.sum(m[:, None] * x, axis=0) / m.sum() if origin is None else np.asarray(origin)
+        return np.sum(m[:, None] * np.cross(x - o, v), axis=0)
+
+    def reaction(self, name: str) -> np.ndarray:
+        """Force [N] exerted on the body by the prescribed-velocity set ``name`` over the last step."""
+        if name not in self.group_masks:
+            raise InputError(f"no prescribed-velocity set '{name}': the sets are {list(self.group_masks)}.")
+        return np.sum(self.state.reaction.numpy()[self.group_masks[name]], axis=0)
+
+    def fields(self) -> dict[str, np.ndarray]:
+        """Host copies of the output fields at t_n (SI units; pressure positive in compression)."""
+        s, d = self.state, self.device
+        pr = wp.zeros(self.n, dtype=wp.float64, device=d)
+        vm = wp.zeros(self.n, dtype=wp.float64, device=d)
+        wp.launch(
+            diagnostics.output_fields, dim=self.n, inputs=[self.params, s.J, s.bbar_e], outputs=[pr, vm], device=d
+        )
+        x = s.X.numpy()
+        return {
+            "position": x,
+            "displacement": x - self.scene.body.positions,
+            "velocity": s.v_n.numpy(),
+            "pressure": pr.numpy(),
+            "von_mises": vm.numpy(),
+            "peeq": s.e_p.numpy(),
+            "J": s.J.numpy(),
+            "neighbours": self.count.numpy(),
+        }
