@@ -24,8 +24,8 @@ def build_neighbour_list(
     a = wp.tid()
     xa = X[a]
     query = wp.hash_grid_query(grid, xa, radius)
-    b = 0
-    n = 0
+    b = int(0)
+    n = int(0)
     while wp.hash_grid_query_next(query, b):
         if b != a:
             if wp.length(X[b] - xa) < radius:
