@@ -81,8 +81,8 @@ class ParticleState:
         )  # fmt: skip
 
     def numpy(self) -> dict[str, np.ndarray]:
-        """Host copies of every array."""
-        return {f.name: getattr(self, f.name).numpy() for f in fields(self)}
+        """Host copies of every array (copies: on the CPU device ``.numpy()`` is a view)."""
+        return {f.name: getattr(self, f.name).numpy().copy() for f in fields(self)}
 
     def load(self, arrays: dict[str, np.ndarray]) -> None:
         """Overwrite the arrays from host copies (e.g. a checkpoint)."""

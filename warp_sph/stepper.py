@@ -418,14 +418,14 @@ class Simulation:
         wp.launch(
             diagnostics.output_fields, dim=self.n, inputs=[self.params, s.J, s.bbar_e], outputs=[pr, vm], device=d
         )
-        x = s.X.numpy()
+        x = s.X.numpy().copy()
         return {
             "position": x,
             "displacement": x - self.scene.body.positions,
-            "velocity": s.v_n.numpy(),
-            "pressure": pr.numpy(),
-            "von_mises": vm.numpy(),
-            "peeq": s.e_p.numpy(),
-            "J": s.J.numpy(),
-            "neighbours": self.count.numpy(),
+            "velocity": s.v_n.numpy().copy(),
+            "pressure": pr.numpy().copy(),
+            "von_mises": vm.numpy().copy(),
+            "peeq": s.e_p.numpy().copy(),
+            "J": s.J.numpy().copy(),
+            "neighbours": self.count.numpy().copy(),
         }
