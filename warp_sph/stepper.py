@@ -11,7 +11,9 @@ A step:
 
 from __future__ import annotations
 
+import contextlib
 import math
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -52,6 +54,21 @@ def material_params(material) -> constitutive.MaterialParams:
     m.delta = material.delta
     m.plastic = 1 if material.plastic else 0
     return m
+
+
+class _PhaseTimer:
+    """Adds the synchronised wall time of a block to ``totals[name]`` [s]."""
+
+    def __init__(self, totals: dict[str, float], name: str, device: str) -> None:
+        self.totals, self.name, self.device = totals, name, device
+
+    def __enter__(self) -> None:
+        wp.synchronize_device(self.device)
+        self.t0 = time.perf_counter()
+
+    def __exit__(self, *exc: object) -> None:
+        wp.synchronize_device(self.device)
+        self.totals[self.name] = self.totals.get(self.name, 0.0) + time.perf_counter() - self.t0
 
 
 @dataclass
@@ -127,8 +144,15 @@ class Simulation:
         self.stab.volume = int(self.settings.volume_dissipation)
         self.stab.linear = 1.0 if self.settings.reconstruction == "linear" else 0.0
         self._build_constraints()
+        self.profile: dict[str, float] | None = None
 
     # ------------------------------------------------------------------ set-up
+    def _phase(self, name: str) -> contextlib.AbstractContextManager:
+        """Times a phase of the step (device-synchronised) when ``self.profile`` is a dict."""
+        if self.profile is None:
+            return contextlib.nullcontext()
+        return _PhaseTimer(self.profile, name, self.device)
+
     def _alloc_neighbours(self, capacity: int) -> None:
         self.capacity = capacity
         self.neighbours = wp.zeros((self.n, capacity), dtype=wp.int32, device=self.device)
@@ -188,18 +212,26 @@ class Simulation:
     # ------------------------------------------------------------------ the step
     def step(self) -> None:
         """Advance one time step (METHOD.md §4)."""
-        self.update_neighbours()  # §1: reference configuration of this step
+        phase = self._phase
+        with phase("neighbours"):
+            self.update_neighbours()  # §1: reference configuration of this step
         self.state.reaction.zero_()
         dt = self.info.dt
         for A, B, W, _t_eval, t_out in SSP_RK3:
-            self._stress()  # §5: constitutive update from the history frozen at t_n
-            self._gradients()  # P-17/P-19: grad v, grad p
-            self._rates()  # P-18, P-20, P-21 with D^p, D^j
+            with phase("stress"):
+                self._stress()  # §5: constitutive update from the history frozen at t_n
+            with phase("gradients"):
+                self._gradients()  # P-17/P-19: grad v, grad p
+            with phase("rates"):
+                self._rates()  # P-18, P-20, P-21 with D^p, D^j
             if self.settings.angular_momentum_projection:
-                self._project_angular_momentum()  # §3
-            self._set_prescribed_velocity(self.t + t_out * dt)  # §6
-            self._rk_update(A, B, W)  # P-27..29 and constraints
-        self._commit()  # F, H, J, history, V, X
+                with phase("angular"):
+                    self._project_angular_momentum()  # §3
+            with phase("update"):
+                self._set_prescribed_velocity(self.t + t_out * dt)  # §6
+                self._rk_update(A, B, W)  # P-27..29 and constraints
+        with phase("commit"):
+            self._commit()  # F, H, J, history, V, X
         self.t += dt
         self.step_count += 1
         if self.step_count % self.settings.health_check_interval == 0:
