@@ -93,6 +93,31 @@ def stored_energy_density(J: wp.float64, bbar: wp.mat33d, m: MaterialParams) -> 
     )
 
 
+@wp.func
+def kirchhoff_update(f: wp.mat33d, J: wp.float64, bbar_n: wp.mat33d, e_n: wp.float64, m: MaterialParams):
+    """Kirchhoff stress tau [Pa], bbar_e and e after the increment f, at volume map J (§5 steps 1-5)."""
+    s, bbar, e = radial_return(trial_isochoric_left_cauchy_green(f, bbar_n), e_n, m)
+    tau = (J * volumetric_pressure(J, m)) * identity3() + s
+    return tau, bbar, e
+
+
+@wp.kernel
+def material_point_update(
+    f: wp.array(dtype=wp.mat33d),
+    J: wp.array(dtype=wp.float64),
+    bbar_e: wp.array(dtype=wp.mat33d),
+    e_p: wp.array(dtype=wp.float64),
+    m: MaterialParams,
+    tau: wp.array(dtype=wp.mat33d),
+):
+    """Material points driven by increments f and volume maps J: tau [Pa]; bbar_e, e_p updated in place."""
+    i = wp.tid()
+    t, bbar, e = kirchhoff_update(f[i], J[i], bbar_e[i], e_p[i], m)
+    tau[i] = t
+    bbar_e[i] = bbar
+    e_p[i] = e
+
+
 @wp.kernel
 def piola_stress(
     f: wp.array(dtype=wp.mat33d),
@@ -107,9 +132,7 @@ def piola_stress(
     """Stage stress: first Piola P = (tau / J_n) f^-T w.r.t. the step's reference [Pa], and p [Pa]."""
     a = wp.tid()
     fa = f[a]
-    s, bbar, e = radial_return(trial_isochoric_left_cauchy_green(fa, bbar_n[a]), e_n[a], m)
     J = j[a] * J_n[a]
-    pr = volumetric_pressure(J, m)
-    tau = (J * pr) * identity3() + s
+    tau, bbar, e = kirchhoff_update(fa, J, bbar_n[a], e_n[a], m)
     P[a] = (tau / J_n[a]) * wp.transpose(wp.inverse(fa))
-    p[a] = pr
+    p[a] = volumetric_pressure(J, m)

@@ -120,7 +120,7 @@ def commit_step(
     the new reference X = x, and f = h = I, j = 1 for the next step."""
     a = wp.tid()
     fa = f[a]
-    s, bbar, e = radial_return(trial_isochoric_left_cauchy_green(fa, bbar_e[a]), e_p[a], m)
+    s, bbar, e = radial_return(trial_isochoric_left_cauchy_green(fa, bbar_e[a]), e_p[a], m)  # §5 at u^{n+1}
     bbar_e[a] = bbar
     e_p[a] = e
     F[a] = fa * F[a]
