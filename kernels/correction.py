@@ -7,6 +7,7 @@ regularised inverse and are counted; an isolated particle gets L_a = 0 (no gradi
 
 import warp as wp
 
+from kernels.mirror import MirrorPlanes, image_point, image_signs, neighbour_index
 from kernels.sph import wendland_c2_grad
 from kernels.tensor import frobenius, identity3
 
@@ -26,6 +27,7 @@ def correction_matrix(
     V: wp.array(dtype=wp.float64),
     neighbours: wp.array2d(dtype=wp.int32),
     count: wp.array(dtype=wp.int32),
+    planes: MirrorPlanes,
     h: wp.float64,
     cond_limit: wp.float64,
     L: wp.array(dtype=wp.mat33d),
@@ -39,8 +41,9 @@ def correction_matrix(
     M = wp.mat33d()
     dmin = wp.float64(1.0e30)
     for k in range(count[a]):
-        b = neighbours[a, k]
-        d = xa - X[b]
+        e = neighbours[a, k]
+        b = neighbour_index(e)
+        d = xa - image_point(image_signs(e), X[b], planes)
         M += V[b] * wp.outer(wendland_c2_grad(d, h), -d)
         dmin = wp.min(dmin, wp.length(d))
     min_distance[a] = dmin

@@ -12,6 +12,7 @@ with linear reconstruction U^L = U_a + 1/2 (grad U)_a (X_b - X_a), U^R = U_b - 1
 
 import warp as wp
 
+from kernels.mirror import MirrorPlanes, image_point, image_signs, image_tensor, image_vector, neighbour_index
 from kernels.sph import wendland_c2_grad
 from kernels.tensor import tensor_cross
 
@@ -53,6 +54,7 @@ def conservation_rates(
     L: wp.array(dtype=wp.mat33d),
     neighbours: wp.array2d(dtype=wp.int32),
     count: wp.array(dtype=wp.int32),
+    planes: MirrorPlanes,
     h_smooth: wp.float64,
     waves: WaveSpeeds,
     stab: Stabilisation,
@@ -84,19 +86,24 @@ def conservation_rates(
     upwind = wp.vec3d()
     vol = wp.float64(0.0)
     for k in range(count[a]):
-        b = neighbours[a, k]
-        dX = X[b] - xa
+        e = neighbours[a, k]
+        b = neighbour_index(e)
+        sb = image_signs(e)
+        dX = image_point(sb, X[b], planes) - xa
         gw = wendland_c2_grad(-dX, h_smooth)
         VV = Va * V[b]
-        central += VV * (PLa * gw + P[b] * (L[b] * gw))
+        Lb = image_tensor(sb, L[b])
+        central += VV * (PLa * gw + image_tensor(sb, P[b]) * (Lb * gw))
         if stab.momentum != 0 or stab.volume != 0:
-            gs_norm = VV * wp.length((La + L[b]) * gw)
+            gs_norm = VV * wp.length((La + Lb) * gw)
             rho_ave = wp.float64(0.5) * (rho_a + waves.rho0 / J_n[b])
             if stab.momentum != 0:
-                jump = (v[b] - half_lin * (grad_v[b] * dX)) - (va + half_lin * (Ga * dX))
+                vb = image_vector(sb, v[b]) - half_lin * (image_tensor(sb, grad_v[b]) * dX)
+                jump = vb - (va + half_lin * (Ga * dX))
                 upwind += momentum_dissipation(gs_norm, rho_ave, wp.normalize(dX), jump, waves)
             if stab.volume != 0:
-                jump_p = (p[b] - half_lin * wp.dot(grad_p[b], dX)) - (pa + half_lin * wp.dot(gpa, dX))
+                pb = p[b] - half_lin * wp.dot(image_vector(sb, grad_p[b]), dX)
+                jump_p = pb - (pa + half_lin * wp.dot(gpa, dX))
                 vol += gs_norm / (wp.float64(2.0) * rho_ave * waves.cp) * jump_p
     force[a] = central + upwind
     upwind_force[a] = upwind

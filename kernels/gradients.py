@@ -6,6 +6,7 @@ V_a df_a/dt = sum_b 1/2 (v_b - v_a) (x) g_ab = V_a (grad v)_a.
 
 import warp as wp
 
+from kernels.mirror import MirrorPlanes, image_point, image_signs, image_vector, neighbour_index
 from kernels.sph import wendland_c2_grad
 
 wp.set_module_options({"enable_backward": False})
@@ -18,6 +19,7 @@ def velocity_and_pressure_gradients(
     L: wp.array(dtype=wp.mat33d),
     neighbours: wp.array2d(dtype=wp.int32),
     count: wp.array(dtype=wp.int32),
+    planes: MirrorPlanes,
     h: wp.float64,
     v: wp.array(dtype=wp.vec3d),
     p: wp.array(dtype=wp.float64),
@@ -33,9 +35,11 @@ def velocity_and_pressure_gradients(
     gv = wp.mat33d()
     gp = wp.vec3d()
     for k in range(count[a]):
-        b = neighbours[a, k]
-        gw = V[b] * (La * wendland_c2_grad(xa - X[b], h))
-        gv += wp.outer(v[b] - va, gw)
+        e = neighbours[a, k]
+        b = neighbour_index(e)
+        sb = image_signs(e)
+        gw = V[b] * (La * wendland_c2_grad(xa - image_point(sb, X[b], planes), h))
+        gv += wp.outer(image_vector(sb, v[b]) - va, gw)
         gp += (p[b] - pa) * gw
     grad_v[a] = gv
     grad_p[a] = gp

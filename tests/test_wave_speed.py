@@ -8,7 +8,7 @@ import warp_sph as ws
 def test_plane_wave_speed_matches_cp(copper):
     dx, L, W = 1e-3, 80e-3, 2e-3
     planes = [("y", 0.0), ("y", W), ("z", 0.0), ("z", W)]
-    body = ws.box((0, 0, 0), (L, W, W), dx, symmetry=planes)
+    body = ws.box((0, 0, 0), (L, W, W), dx, symmetry=planes, plane_layer=True)
     v0 = 0.1  # [m/s]
     ramp = 10 * dx / copper.cp  # smooth start over 10 dx of travel
     law = lambda t: (v0 * min(1.0, t / ramp), 0.0, 0.0)  # noqa: E731

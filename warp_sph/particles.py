@@ -1,9 +1,13 @@
 """Particle generation on a cubic lattice of spacing dx (METHOD.md §6 for symmetry alignment).
 
-A lattice layer can lie on a symmetry plane: particles on one plane carry half a cell of
-volume, on two planes a quarter, on three an eighth, so totals (mass, forces, energies) refer
-to the modelled part. With ``exact_volume`` the volumes are scaled so that their sum is the
-exact volume of the shape (the lattice staircase otherwise misses up to a few per cent).
+Symmetry planes are treated in one of two ways (METHOD.md §6):
+- mirror images (default, ``plane_layer=False``): the lattice is offset by dx/2 from the plane
+  and the neighbours are reflected across it, so particles near the plane have full support;
+- a particle layer on the plane (``plane_layer=True``), constrained to x.n = offset, v.n = 0:
+  particles on one plane carry half a cell of volume, on two a quarter, on three an eighth.
+Totals (mass, forces, energies) refer to the modelled part either way. With ``exact_volume``
+the volumes are scaled so that their sum is the exact volume of the shape (the lattice
+staircase otherwise misses up to a few per cent).
 """
 
 from __future__ import annotations
@@ -48,12 +52,15 @@ class Body:
         volumes: Reference volumes [m^3], shape (N,).
         dx: Lattice spacing [m].
         symmetry_planes: Planes the lattice was aligned with.
+        plane_layer: True if a particle layer lies on each symmetry plane (constraint method),
+            False if the lattice is offset by dx/2 from them (mirror images).
     """
 
     positions: np.ndarray
     volumes: np.ndarray
     dx: float
     symmetry_planes: list[SymmetryPlane] = field(default_factory=list)
+    plane_layer: bool = False
 
     def __post_init__(self) -> None:
         self.positions = np.ascontiguousarray(self.positions, dtype=np.float64).reshape(-1, 3)
@@ -84,19 +91,26 @@ def _check_dx(dx: float, extent: float) -> None:
         )
 
 
-def _axis_coordinates(lo: float, hi: float, dx: float, lo_plane: bool, hi_plane: bool) -> np.ndarray:
-    """Lattice coordinates on [lo, hi]: a node on each symmetry plane, else cell-centred."""
+def _axis_coordinates(lo: float, hi: float, dx: float, lo_kind: str, hi_kind: str) -> np.ndarray:
+    """Lattice coordinates on [lo, hi] for face kinds "node" (a layer on the face), "mirror"
+    (a symmetry plane half a spacing away) or "free" (a free surface, cell-centred).
+
+    Between two non-free faces the spacing is adjusted (by at most dx / 2n) so both fit exactly.
+    """
+    off = {"node": 0.0, "mirror": 0.5, "free": 0.5}
+    length = hi - lo
+    if lo_kind != "free" and hi_kind != "free":
+        n = max(0, int(round(length / dx - off[lo_kind] - off[hi_kind])))
+        span = n + off[lo_kind] + off[hi_kind]
+        dz = length / span if span > 0 else dx
+        return lo + dz * (off[lo_kind] + np.arange(n + 1))
     tol = 1e-9 * dx
-    if lo_plane:
-        start = lo
-    elif hi_plane:
-        n = int(math.floor((hi - lo) / dx + 0.5 + 1e-9))
-        return hi - dx * np.arange(n, -1, -1) if n > 0 else np.array([hi])
-    else:
-        start = lo + 0.5 * dx
-    stop = hi if hi_plane else hi - 0.5 * dx
-    n = int(math.floor((stop - start + tol) / dx)) + 1
-    return start + dx * np.arange(max(n, 0))
+    if hi_kind != "free":  # build down from the fixed face
+        n = int(math.floor((length - off[hi_kind] * dx - 0.5 * dx + tol) / dx))
+        return np.sort(hi - dx * (off[hi_kind] + np.arange(max(n, 0) + 1)))
+    start = lo + off[lo_kind] * dx
+    n = int(math.floor((hi - 0.5 * dx - start + tol) / dx))
+    return start + dx * np.arange(max(n, 0) + 1)
 
 
 def _plane_share(points: np.ndarray, planes: Sequence[SymmetryPlane], dx: float) -> np.ndarray:
@@ -108,12 +122,25 @@ def _plane_share(points: np.ndarray, planes: Sequence[SymmetryPlane], dx: float)
     return share
 
 
-def _lattice(lo: Sequence[float], hi: Sequence[float], dx: float, planes: Sequence[SymmetryPlane]) -> np.ndarray:
+def _face_kind(axis: int, offset: float, dx: float, layers: Sequence[SymmetryPlane], mirrors: Sequence[SymmetryPlane]):
+    def on(planes: Sequence[SymmetryPlane]) -> bool:
+        return any(AXES[p.axis] == axis and abs(p.offset - offset) < 1e-9 * dx for p in planes)
+
+    return "node" if on(layers) else "mirror" if on(mirrors) else "free"
+
+
+def _lattice(
+    lo: Sequence[float],
+    hi: Sequence[float],
+    dx: float,
+    layers: Sequence[SymmetryPlane],
+    mirrors: Sequence[SymmetryPlane] = (),
+) -> np.ndarray:
     coords = []
     for i in range(3):
-        lo_plane = any(AXES[p.axis] == i and abs(p.offset - lo[i]) < 1e-9 * dx for p in planes)
-        hi_plane = any(AXES[p.axis] == i and abs(p.offset - hi[i]) < 1e-9 * dx for p in planes)
-        coords.append(_axis_coordinates(lo[i], hi[i], dx, lo_plane, hi_plane))
+        lo_kind = _face_kind(i, lo[i], dx, layers, mirrors)
+        hi_kind = _face_kind(i, hi[i], dx, layers, mirrors)
+        coords.append(_axis_coordinates(lo[i], hi[i], dx, lo_kind, hi_kind))
     g = np.meshgrid(*coords, indexing="ij")
     return np.stack([c.ravel() for c in g], axis=1)
 
@@ -130,11 +157,17 @@ def box(
     hi: Sequence[float],
     dx: float,
     symmetry: Sequence[SymmetryPlane | tuple[str, float]] | None = None,
+    node_faces: Sequence[tuple[str, float]] | None = None,
+    exact_volume: bool = True,
+    plane_layer: bool = False,
 ) -> Body:
     """Lattice fill of the box [lo, hi] [m] with spacing dx [m].
 
-    Faces listed in ``symmetry`` (e.g. ``[("x", 0.0)]``) get a particle layer on them. The
-    volumes fill the box exactly when its edges are multiples of dx.
+    Faces listed in ``symmetry`` (e.g. ``[("x", 0.0)]``) are symmetry planes (mirror images, or a
+    constrained layer with ``plane_layer``); faces in ``node_faces`` get a particle layer (half
+    volume) without a constraint, e.g. an end face driven by a prescribed velocity. A node layer
+    on one face and a free opposite face cover (n + 1/2) dx, so with ``exact_volume`` (default)
+    the volumes are scaled to the box volume: loads and masses refer to the true cross-section.
     """
     lo = np.asarray(lo, dtype=float)
     hi = np.asarray(hi, dtype=float)
@@ -142,13 +175,16 @@ def box(
         raise InputError(f"box: hi {hi.tolist()} must exceed lo {lo.tolist()} on every axis.")
     _check_dx(dx, float(np.min(hi - lo)))
     planes = _parse_planes(symmetry)
-    for pl in planes:
+    layers = (planes if plane_layer else []) + _parse_planes(node_faces)
+    for pl in planes + layers:
         i = AXES[pl.axis]
         if not (abs(pl.offset - lo[i]) < 1e-9 * dx or abs(pl.offset - hi[i]) < 1e-9 * dx):
-            raise InputError(f"symmetry plane {pl.axis} = {pl.offset} is not a face of the box.")
-    pts = _lattice(lo, hi, dx, planes)
-    vol = dx**3 * _plane_share(pts, planes, dx)
-    return Body(pts, vol, dx, planes)
+            raise InputError(f"plane {pl.axis} = {pl.offset} is not a face of the box.")
+    pts = _lattice(lo, hi, dx, layers, [] if plane_layer else planes)
+    vol = dx**3 * _plane_share(pts, layers, dx)
+    if exact_volume:
+        vol *= float(np.prod(hi - lo)) / vol.sum()
+    return Body(pts, vol, dx, planes, plane_layer)
 
 
 def cylinder(
@@ -157,7 +193,9 @@ def cylinder(
     dx: float,
     sector: str = "full",
     symmetry_z: Sequence[float] = (),
+    node_z: Sequence[float] = (),
     exact_volume: bool = True,
+    plane_layer: bool = False,
 ) -> Body:
     """Lattice fill of a cylinder around the z axis [m].
 
@@ -167,7 +205,10 @@ def cylinder(
         dx: Spacing [m]; the lattice has a node on the axis.
         sector: ``"full"``, ``"half"`` (y >= 0, plane y = 0) or ``"quarter"`` (x, y >= 0, planes x = 0, y = 0).
         symmetry_z: z values of symmetry planes normal to the axis (must be z0 or z1).
+        node_z: End faces (z0 or z1) that get a particle layer without a constraint (driven ends).
         exact_volume: Scale volumes so their sum is the exact volume of the shape.
+        plane_layer: Put a constrained particle layer on the symmetry planes instead of offsetting
+            the lattice by dx/2 from them (mirror images).
     """
     rfun = radius if callable(radius) else (lambda z, r=float(radius): np.full_like(z, r))
     z0, z1 = map(float, z_range)
@@ -182,28 +223,32 @@ def cylinder(
     rmax = float(rs.max())
     _check_dx(dx, min(2 * float(rs.min()), z1 - z0))
     planes = [SymmetryPlane("z", z) for z in symmetry_z]
-    for pl in planes:
+    end_layers = [SymmetryPlane("z", z) for z in node_z]
+    for pl in planes + end_layers:
         if not (abs(pl.offset - z0) < 1e-9 * dx or abs(pl.offset - z1) < 1e-9 * dx):
-            raise InputError(f"symmetry plane z = {pl.offset} is not an end face of the cylinder.")
+            raise InputError(f"plane z = {pl.offset} is not an end face of the cylinder.")
     if sector in ("half", "quarter"):
         planes.append(SymmetryPlane("y", 0.0))
     if sector == "quarter":
         planes.append(SymmetryPlane("x", 0.0))
     n = int(math.floor(rmax / dx + 1e-9))
-    xs = dx * np.arange(0 if sector == "quarter" else -n, n + 1)
-    ys = dx * np.arange(0 if sector != "full" else -n, n + 1)
-    zc = _lattice([0, 0, z0], [1, 1, z1], dx, [p for p in planes if p.axis == "z"])[:, 2]
+    shift = 0.0 if plane_layer else 0.5  # mirror images: the lattice sits dx/2 off the planes
+    xs = dx * (np.arange(0, n + 1) + shift) if sector == "quarter" else dx * np.arange(-n, n + 1)
+    ys = dx * (np.arange(0, n + 1) + shift) if sector != "full" else dx * np.arange(-n, n + 1)
+    layers = (planes if plane_layer else []) + end_layers
+    zmirrors = [] if plane_layer else [p for p in planes if p.axis == "z"]
+    zc = _lattice([0, 0, z0], [1, 1, z1], dx, [p for p in layers if p.axis == "z"], zmirrors)[:, 2]
     zc = np.unique(zc)
     g = np.meshgrid(xs, ys, zc, indexing="ij")
     pts = np.stack([c.ravel() for c in g], axis=1)
     inside = np.hypot(pts[:, 0], pts[:, 1]) <= np.asarray(rfun(pts[:, 2])) + 1e-9 * dx
     pts = pts[inside]
-    vol = dx**3 * _plane_share(pts, planes, dx)
+    vol = dx**3 * _plane_share(pts, layers, dx)
     if exact_volume:
         frac = {"full": 1.0, "half": 0.5, "quarter": 0.25}[sector]
         exact = frac * math.pi * float(np.trapezoid(rs**2, zs))
         vol *= exact / vol.sum()
-    return Body(pts, vol, dx, planes)
+    return Body(pts, vol, dx, planes, plane_layer)
 
 
 def mesh_volume(points: np.ndarray, triangles: np.ndarray) -> float:
@@ -246,6 +291,7 @@ def from_surface(
     symmetry: Sequence[SymmetryPlane | tuple[str, float]] | None = None,
     exact_volume: bool = True,
     device: str = "cpu",
+    plane_layer: bool = False,
 ) -> Body:
     """Lattice fill of the inside of a closed triangle surface [m] (winding number, wp.Mesh).
 
@@ -257,10 +303,11 @@ def from_surface(
     lo, hi = pts.min(axis=0), pts.max(axis=0)
     _check_dx(dx, float(np.min(hi - lo)))
     planes = _parse_planes(symmetry)
-    cand = _lattice(lo, hi, dx, planes)
+    layers = planes if plane_layer else []
+    cand = _lattice(lo, hi, dx, layers, [] if plane_layer else planes)
     inside = points_inside_surface(pts, tri, cand, device=device)
     # points on a symmetry plane lie on the surface: keep them when the cell centre half a step inside is in
-    if planes:
+    if layers:
         shifted = cand.copy()
         for pl in planes:
             on = np.abs(cand[:, AXES[pl.axis]] - pl.offset) < 1e-6 * dx
@@ -268,10 +315,10 @@ def from_surface(
             shifted[on, AXES[pl.axis]] += sgn * 0.25 * dx
         inside |= points_inside_surface(pts, tri, shifted, device=device)
     cand = cand[inside]
-    vol = dx**3 * _plane_share(cand, planes, dx)
+    vol = dx**3 * _plane_share(cand, layers, dx)
     if exact_volume:
         vol *= abs(mesh_volume(pts, tri)) / vol.sum()
-    return Body(cand, vol, dx, planes)
+    return Body(cand, vol, dx, planes, plane_layer)
 
 
 def points_inside_surface(

@@ -20,7 +20,18 @@ from dataclasses import dataclass
 import numpy as np
 import warp as wp
 
-from kernels import angular, constitutive, correction, diagnostics, fluxes, gradients, integrate, neighbours, reduce
+from kernels import (
+    angular,
+    constitutive,
+    correction,
+    diagnostics,
+    fluxes,
+    gradients,
+    integrate,
+    mirror,
+    neighbours,
+    reduce,
+)
 from warp_sph.errors import InputError, SimulationError
 from warp_sph.scene import Scene
 from warp_sph.settings import SolverSettings
@@ -158,9 +169,37 @@ class Simulation:
         self.neighbours = wp.zeros((self.n, capacity), dtype=wp.int32, device=self.device)
         self.count = wp.zeros(self.n, dtype=wp.int32, device=self.device)
 
+    def _build_mirror_planes(self) -> list:
+        """Symmetry planes handled by mirror images (all of them unless the body has plane layers)."""
+        mp = mirror.MirrorPlanes()
+        mp.offset = wp.vec3d(0.0, 0.0, 0.0)
+        mp.axes = 0
+        self.mirror_planes = mp
+        if self.scene.body.plane_layer:
+            return self.scene.planes
+        offset = [0.0, 0.0, 0.0]
+        x0 = self.scene.body.positions
+        for pl in self.scene.planes:
+            i = "xyz".index(pl.axis)
+            if mp.axes & (1 << i):
+                raise InputError(
+                    f"two mirror symmetry planes normal to {pl.axis}: keep one, or build the body with "
+                    "plane_layer=True."
+                )
+            side = np.sign(x0[:, i] - pl.offset)
+            if np.any(side == 0) or np.any(side != side[0]):
+                raise InputError(
+                    f"particles lie on or on both sides of the symmetry plane {pl.axis} = {pl.offset} m: "
+                    "build the body with symmetry=... so that the lattice sits dx/2 off the plane."
+                )
+            offset[i] = pl.offset
+            mp.axes |= 1 << i
+        mp.offset = wp.vec3d(*offset)
+        return []
+
     def _build_constraints(self) -> None:
         d, x0 = self.device, self.scene.body.positions
-        planes = self.scene.planes
+        planes = self._build_mirror_planes()
         mask = np.zeros(self.n, dtype=np.int32)
         for k, pl in enumerate(planes):
             on = np.abs(x0 @ pl.normal - pl.offset) < 1e-6 * self.dx
@@ -247,7 +286,7 @@ class Simulation:
             wp.launch(
                 neighbours.build_neighbour_list,
                 dim=self.n,
-                inputs=[self.grid.id, s.X, self.support, self.capacity],
+                inputs=[self.grid.id, s.X, self.support, self.mirror_planes, self.capacity],
                 outputs=[self.neighbours, self.count, self.max_count],
                 device=d,
             )
@@ -260,7 +299,7 @@ class Simulation:
         wp.launch(
             correction.correction_matrix,
             dim=self.n,
-            inputs=[s.X, s.V, self.neighbours, self.count, self.h, self.settings.cond_limit],
+            inputs=[s.X, s.V, self.neighbours, self.count, self.mirror_planes, self.h, self.settings.cond_limit],
             outputs=[s.L, s.cond, s.min_distance, self.n_regularised],
             device=d,
         )
@@ -299,7 +338,7 @@ class Simulation:
         wp.launch(
             gradients.velocity_and_pressure_gradients,
             dim=self.n,
-            inputs=[s.X, s.V, s.L, self.neighbours, self.count, self.h, s.v, s.p],
+            inputs=[s.X, s.V, s.L, self.neighbours, self.count, self.mirror_planes, self.h, s.v, s.p],
             outputs=[s.grad_v, s.grad_p],
             device=self.device,
         )
@@ -309,7 +348,7 @@ class Simulation:
         wp.launch(
             fluxes.conservation_rates,
             dim=self.n,
-            inputs=[s.X, s.V, s.J, s.L, self.neighbours, self.count, self.h, self.waves, self.stab,
+            inputs=[s.X, s.V, s.J, s.L, self.neighbours, self.count, self.mirror_planes, self.h, self.waves, self.stab,
                     s.v, s.P, s.p, s.grad_v, s.grad_p, s.f, s.h],
             outputs=[s.force, s.upwind_force, s.dh_dt, s.dj_dt],
             device=self.device,
