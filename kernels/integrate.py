@@ -9,7 +9,7 @@ full step (1/6, 1/6, 2/3), so ``reaction`` holds the step-averaged constraint fo
 
 import warp as wp
 
-from kernels.constitutive import MaterialParams, radial_return, trial_isochoric_left_cauchy_green
+from kernels.constitutive import MaterialParams, radial_return, trial_isochoric_left_cauchy_green, yield_stress
 from kernels.tensor import identity3
 
 wp.set_module_options({"enable_backward": False})
@@ -115,12 +115,20 @@ def commit_step(
     V: wp.array(dtype=wp.float64),
     bbar_e: wp.array(dtype=wp.mat33d),
     e_p: wp.array(dtype=wp.float64),
+    plastic_work: wp.array(dtype=wp.float64),
 ):
     """End of step: F = f F_n, H = h H_n, J = j J_n (P-10), history from u^{n+1}, V = J V0,
-    the new reference X = x, and f = h = I, j = 1 for the next step."""
+    the new reference X = x, and f = h = I, j = 1 for the next step.
+
+    The plastic work V0 int tau : d^p = V0 int k(e) de [J] grows by the trapezoidal rule.
+    """
     a = wp.tid()
     fa = f[a]
     s, bbar, e = radial_return(trial_isochoric_left_cauchy_green(fa, bbar_e[a]), e_p[a], m)  # §5 at u^{n+1}
+    e_n = e_p[a]
+    if e > e_n:
+        k_mid = wp.float64(0.5) * (yield_stress(e_n, m) + yield_stress(e, m))
+        plastic_work[a] = plastic_work[a] + V0[a] * k_mid * (e - e_n)
     bbar_e[a] = bbar
     e_p[a] = e
     F[a] = fa * F[a]

@@ -14,7 +14,8 @@ class ParticleState:
 
     Committed at t_n: ``X`` reference positions [m], ``v_n`` velocity [m/s], ``F``, ``H``, ``J``
     deformation gradient, area map, volume map [-], ``V`` volume J V0 [m^3], ``bbar_e``
-    isochoric elastic left Cauchy--Green tensor and ``e_p`` equivalent plastic strain (history).
+    isochoric elastic left Cauchy--Green tensor and ``e_p`` equivalent plastic strain (history),
+    ``plastic_work`` the plastic work done on the particle so far [J].
     Stage values: ``x`` [m], ``v`` [m/s], incremental maps ``f``, ``h``, ``j`` [-].
     Constant: ``mass`` [kg], ``V0`` [m^3].
     Scratch of a stage: ``L`` correction matrix, ``P`` first Piola stress [Pa], ``p`` pressure
@@ -38,6 +39,7 @@ class ParticleState:
     j: wp.array
     bbar_e: wp.array
     e_p: wp.array
+    plastic_work: wp.array
     L: wp.array
     cond: wp.array
     min_distance: wp.array
@@ -73,7 +75,7 @@ class ParticleState:
             X=vec(positions), x=vec(positions), v_n=vec(velocity), v=vec(velocity),
             F=mat(eye), H=mat(eye), J=sca(np.ones(n)), V=sca(volumes), V0=sca(volumes),
             mass=sca(rho0 * volumes), f=mat(eye), h=mat(eye), j=sca(np.ones(n)),
-            bbar_e=mat(eye), e_p=sca(np.zeros(n)),
+            bbar_e=mat(eye), e_p=sca(np.zeros(n)), plastic_work=sca(np.zeros(n)),
             L=mat(eye), cond=sca(np.ones(n)), min_distance=sca(np.zeros(n)),
             P=mat(np.zeros((n, 3, 3))), p=sca(np.zeros(n)), grad_v=mat(np.zeros((n, 3, 3))),
             grad_p=vec(zeros3), force=vec(zeros3), upwind_force=vec(zeros3),

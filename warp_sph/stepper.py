@@ -403,7 +403,7 @@ class Simulation:
             integrate.commit_step,
             dim=self.n,
             inputs=[self.params, s.V0, s.x, s.v, s.f, s.h, s.j],
-            outputs=[s.X, s.v_n, s.F, s.H, s.J, s.V, s.bbar_e, s.e_p],
+            outputs=[s.X, s.v_n, s.F, s.H, s.J, s.V, s.bbar_e, s.e_p, s.plastic_work],
             device=self.device,
         )
 
@@ -452,7 +452,7 @@ class Simulation:
 
     # ------------------------------------------------------------------ diagnostics
     def energies(self) -> dict[str, float]:
-        """Kinetic and stored elastic energy of the modelled part [J] at t_n."""
+        """Kinetic, stored elastic energy and plastic work of the modelled part [J] at t_n."""
         s, d = self.state, self.device
         ke = wp.zeros(self.n, dtype=wp.float64, device=d)
         se = wp.zeros(self.n, dtype=wp.float64, device=d)
@@ -463,7 +463,11 @@ class Simulation:
             outputs=[ke, se],
             device=d,
         )
-        return {"kinetic": float(np.sum(ke.numpy())), "elastic": float(np.sum(se.numpy()))}
+        return {
+            "kinetic": float(np.sum(ke.numpy())),
+            "elastic": float(np.sum(se.numpy())),
+            "plastic": float(np.sum(s.plastic_work.numpy())),
+        }
 
     def linear_momentum(self) -> np.ndarray:
         """Total linear momentum [kg m/s]."""

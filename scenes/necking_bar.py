@@ -1,0 +1,170 @@
+"""Necking of a circular bar (the paper's §3.1, VALIDATION.md §A).
+
+One eighth of the bar (quarter cross-section x half length; symmetry planes x = 0, y = 0 and the
+mid-plane z = 0, by mirror images). Radius r0 = 6.413 mm, length L = 53.334 mm, the radius
+falling linearly from r0 at the end to 0.982 r0 at the mid-plane. The end face z = L/2 is pulled
+to an end displacement of 7 mm on the half-length. The end is a grip: the particle layer on
+z = L/2 and three layers beyond it move with the prescribed velocity, so that the particles of
+the gauge length next to the end have full kernel support (a driven layer on its own leaves
+them one-sided and the bar then necks at the end instead of the middle).
+
+Time scaling: the nominal process pulls the end at 1 m/s (7 mm in 7 ms, the speed reached
+smoothly over the first 10% of the stroke). ``--time-scale S`` multiplies the speed by S and
+divides the end time by S; the history records kinetic energy and plastic work so that a run
+shows whether it stayed quasi-static (kinetic energy below 1% of plastic work).
+
+Writes OUT/history.csv (step,time,end_displacement,neck_radius,force,kinetic_energy,
+internal_energy,plastic_work; m, N, J; force and energies for the full bar), ParaView frames
+(OUT/particles.pvd), OUT/summary.json and OUT/neck_radius.png against the FE reference.
+
+    python scenes/necking_bar.py --device cpu --dx 1e-3 --out results/necking
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+import warp_sph as ws  # noqa: E402
+from warp_sph.errors import InputError  # noqa: E402
+from warp_sph.runner import check_common, common_parser, run_scene, scene_main, smoothstep_ramp  # noqa: E402
+
+R0 = 6.413e-3  # [m]
+LENGTH = 53.334e-3  # [m]
+HALF = LENGTH / 2
+NECK = 0.982  # radius ratio at the mid-plane
+STROKE = 7e-3  # end displacement of the half bar [m]
+BASE_SPEED = 1.0  # [m/s] nominal pulling speed
+GRIP_LAYERS = 3  # particle layers beyond the end face, moved with it (>= 2h / dx)
+REFERENCE = Path(__file__).resolve().parent / "reference" / "necking_fe_clamped.csv"
+COLUMNS = [
+    "step",
+    "time",
+    "end_displacement",
+    "neck_radius",
+    "force",
+    "kinetic_energy",
+    "internal_energy",
+    "plastic_work",
+]
+
+
+def radius(z: np.ndarray) -> np.ndarray:
+    """Bar radius at height z [m]: linear from 0.982 r0 at z = 0 to r0 at z = L/2."""
+    return R0 * (NECK + (1 - NECK) * np.clip(np.asarray(z) / HALF, 0.0, 1.0))
+
+
+def parser():
+    p = common_parser(__doc__.split("\n\n")[0], dx=R0 / 8, end_time=STROKE / BASE_SPEED)
+    p.add_argument(
+        "--end-condition",
+        choices=["clamped", "free"],
+        default="clamped",
+        help="radial displacement of the pulled end face held (clamped) or free",
+    )
+    p.add_argument(
+        "--material",
+        choices=["classic", "paper"],
+        default="classic",
+        help="elastic constants: classic E = 206.9 GPa, nu = 0.29, or the paper's printed 117 GPa, 0.35",
+    )
+    p.add_argument("--stroke", type=float, default=STROKE, help="end displacement of the half bar [m]")
+    p.add_argument("--no-volume-dissipation", action="store_true", help="switch the D^j term off")
+    return p
+
+
+def build(args) -> tuple[ws.Simulation, float, callable]:
+    """The simulation, its end time [s] and the history-row function."""
+    check_common(args)
+    if args.dx > R0 / 3:
+        raise InputError(f"--dx {args.dx:g} m is too coarse for r0 = {R0:g} m: use at most {R0 / 3:.3g} m.")
+    speed = BASE_SPEED * args.time_scale
+    stroke = args.stroke
+    full_time = stroke / speed
+    ramp_time = 0.2 * full_time  # 10% of the stroke with a smoothstep start
+    v_end, u_end = smoothstep_ramp(speed, ramp_time)
+    full_time = ramp_time + (stroke - u_end(ramp_time)) / speed
+    # layers at (i + 1/2) dz from the mid-plane, one of them exactly on z = L/2, then the grip
+    dz = HALF / (round(HALF / args.dx - 0.5) + 0.5)
+    z_top = HALF + GRIP_LAYERS * dz
+    body = ws.cylinder(radius, (0.0, z_top), args.dx, sector="quarter", symmetry_z=[0.0], node_z=[z_top])
+    mat = ws.Material.necking_steel(args.material)
+    end = body.positions[:, 2] > HALF - 1e-6 * args.dx
+    comps = (True, True, True) if args.end_condition == "clamped" else (False, False, True)
+    pulled = ws.PrescribedVelocity("end", end, lambda t: (0.0, 0.0, v_end(t)), components=comps)
+    settings = ws.SolverSettings(device=args.device, volume_dissipation=not args.no_volume_dissipation)
+    sim = ws.Simulation(ws.Scene(body, mat, prescribed=[pulled], name="necking_bar"), settings)
+
+    z0 = body.positions[:, 2]
+    layer = z0 < z0.min() + 1e-6 * args.dx  # the particle layer next to the mid-plane
+
+    def row(s: ws.Simulation) -> dict[str, float]:
+        st = s.state
+        z = st.X.numpy()[layer, 2]
+        area = float(np.sum(st.V.numpy()[layer])) / (2.0 * float(np.mean(z)))  # quarter section [m^2]
+        e = s.energies()
+        return {
+            "step": s.step_count,
+            "time": s.t,
+            "end_displacement": u_end(s.t),
+            "neck_radius": float(np.sqrt(4.0 * area / np.pi)),
+            "force": 4.0 * float(s.reaction("end")[2]),
+            "kinetic_energy": 8.0 * e["kinetic"],
+            "internal_energy": 8.0 * e["elastic"],
+            "plastic_work": 8.0 * e["plastic"],
+        }
+
+    end_time = full_time if args.end_time is None else min(args.end_time, full_time)
+    return sim, end_time, row
+
+
+def read_reference(path: Path) -> dict[str, np.ndarray]:
+    """Columns of a reference CSV whose leading lines are '#' comments."""
+    lines = [ln for ln in path.read_text().splitlines() if ln.strip() and not ln.startswith("#")]
+    names = lines[0].split(",")
+    data = np.array([[float(v) for v in ln.split(",")] for ln in lines[1:]])
+    return {n: data[:, i] for i, n in enumerate(names)}
+
+
+def plot(history: dict[str, np.ndarray], path: Path) -> None:
+    """r/r0 against end displacement, with the FE reference of VALIDATION.md §A."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    ref = read_reference(REFERENCE)
+    fig, ax = plt.subplots(figsize=(6, 4.2))
+    ax.plot(ref["end_displacement_mm"], ref["r_over_r0"], "k--", label="FE reference (clamped)")
+    ax.plot(1e3 * history["end_displacement"], history["neck_radius"] / R0, "C0-", label="warp-sph")
+    ax.set_xlabel("end displacement u [mm] (half bar)")
+    ax.set_ylabel("neck radius r / r0 [-]")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parser().parse_args(argv)
+    sim, end_time, row = build(args)
+    hist = run_scene(sim, args.out, end_time, row, COLUMNS, frames=args.frames, quiet=args.quiet,
+                     summary={"end_condition": args.end_condition, "time_scale": args.time_scale,
+                              "pulling_speed_m_per_s": BASE_SPEED * args.time_scale})  # fmt: skip
+    plot(hist, Path(args.out) / "neck_radius.png")
+    k = int(np.argmax(hist["force"]))
+    print(
+        f"final u = {1e3 * hist['end_displacement'][-1]:.3f} mm, r/r0 = {hist['neck_radius'][-1] / R0:.4f}, "
+        f"peak force {1e-3 * hist['force'][k]:.2f} kN at u = {1e3 * hist['end_displacement'][k]:.2f} mm, "
+        f"KE/W_p at the end = {hist['kinetic_energy'][-1] / max(hist['plastic_work'][-1], 1e-30):.2e}"
+    )
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(scene_main(main))

@@ -1,0 +1,149 @@
+"""Output: history CSV, VTU particle frames with a PVD collection (ParaView), summary JSON.
+
+Every file is written to a temporary name in the same folder and renamed into place, so a
+crash never leaves a half-written file; the history CSV is appended a whole line at a time
+and flushed.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from warp_sph.errors import InputError
+
+
+def prepare_output_dir(path: str | Path) -> Path:
+    """Create the output folder; raise InputError if it cannot be written."""
+    out = Path(path)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        probe = out / ".write-test"
+        probe.write_text("ok")
+        probe.unlink()
+    except OSError as exc:
+        raise InputError(f"output folder '{out}' is not writable ({exc.strerror}): choose another --out.") from exc
+    return out
+
+
+def atomic_write_bytes(path: Path, data: bytes) -> None:
+    """Write data to path through a temporary file and a rename."""
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def write_json(path: Path, obj: dict[str, Any]) -> None:
+    """Atomic JSON write."""
+    atomic_write_bytes(path, (json.dumps(obj, indent=2, default=_jsonable) + "\n").encode())
+
+
+def _jsonable(o: Any) -> Any:
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, (np.floating, np.integer)):
+        return o.item()
+    return str(o)
+
+
+class HistoryWriter:
+    """A CSV time history: a header, then one flushed line per record (SI units).
+
+    Args:
+        path: CSV file.
+        columns: Column names, in order.
+    """
+
+    def __init__(self, path: Path, columns: Sequence[str]) -> None:
+        self.path = Path(path)
+        self.columns = list(columns)
+        self._fh = self.path.open("w", buffering=1)
+        self._fh.write(",".join(self.columns) + "\n")
+
+    def write(self, row: dict[str, float]) -> None:
+        """Append one record; every column must be present."""
+        missing = [c for c in self.columns if c not in row]
+        if missing:
+            raise KeyError(f"history row lacks {missing}")
+        self._fh.write(",".join(_fmt(row[c]) for c in self.columns) + "\n")
+        self._fh.flush()
+
+    def close(self) -> None:
+        """Close the file."""
+        self._fh.close()
+
+
+def _fmt(v: float) -> str:
+    if isinstance(v, (int, np.integer)):
+        return str(int(v))
+    return repr(float(v))
+
+
+def read_history(path: str | Path) -> dict[str, np.ndarray]:
+    """Columns of a history CSV as arrays."""
+    data = np.genfromtxt(path, delimiter=",", names=True)
+    return {name: np.atleast_1d(data[name]) for name in data.dtype.names}
+
+
+class FrameWriter:
+    """VTU particle frames (meshio) and the PVD collection ParaView opens as one time series.
+
+    Point data are written with their units in the name, e.g. ``pressure_Pa``.
+    """
+
+    UNITS = {
+        "displacement": "m",
+        "velocity": "m_per_s",
+        "pressure": "Pa",
+        "von_mises": "Pa",
+        "peeq": "1",
+        "J": "1",
+        "neighbours": "1",
+    }
+
+    def __init__(self, out: Path, name: str = "particles") -> None:
+        self.dir = Path(out) / "frames"
+        self.dir.mkdir(parents=True, exist_ok=True)
+        self.name = name
+        self.entries: list[tuple[float, str]] = []
+
+    def write(self, t: float, fields: dict[str, np.ndarray]) -> Path:
+        """Write the frame of time t [s] and update the PVD collection."""
+        import meshio
+
+        x = fields["position"]
+        cells = [("vertex", np.arange(len(x), dtype=np.int64).reshape(-1, 1))]
+        point_data = {}
+        for key, unit in self.UNITS.items():
+            if key in fields:
+                point_data[f"{key}_{unit}" if unit != "1" else key] = np.asarray(fields[key], dtype=np.float64)
+        fname = f"{self.name}_{len(self.entries):05d}.vtu"
+        path = self.dir / fname
+        tmp = self.dir / f".{fname}.tmp.vtu"
+        meshio.write(tmp, meshio.Mesh(x, cells, point_data=point_data), file_format="vtu")
+        os.replace(tmp, path)
+        self.entries.append((t, f"frames/{fname}"))
+        self._write_pvd()
+        return path
+
+    def _write_pvd(self) -> None:
+        rows = "\n".join(f'    <DataSet timestep="{t:.9e}" file="{f}"/>' for t, f in self.entries)
+        xml = (
+            '<?xml version="1.0"?>\n<VTKFile type="Collection" version="0.1">\n  <Collection>\n'
+            f"{rows}\n  </Collection>\n</VTKFile>\n"
+        )
+        atomic_write_bytes(self.dir.parent / f"{self.name}.pvd", xml.encode())

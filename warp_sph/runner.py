@@ -1,0 +1,184 @@
+"""Running a scene with outputs: common command-line options, progress, history, frames, summary."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import platform
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from warp_sph.errors import InputError, SimulationError
+from warp_sph.io import FrameWriter, HistoryWriter, prepare_output_dir, write_json
+from warp_sph.stepper import Simulation
+
+
+def common_parser(description: str, dx: float, end_time: float) -> argparse.ArgumentParser:
+    """Parser with the options every scene shares (--device --dx --out --end-time --time-scale)."""
+    p = argparse.ArgumentParser(description=description, formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    p.add_argument("--device", default="cpu", help="Warp device: cpu or cuda:0")
+    p.add_argument("--dx", type=float, default=dx, help="particle spacing [m]")
+    p.add_argument("--out", type=Path, default=Path("results"), help="output folder")
+    p.add_argument(
+        "--end-time", type=float, default=None, help=f"stop at this process time [s] (full process: {end_time:g} s)"
+    )
+    p.add_argument(
+        "--time-scale",
+        type=float,
+        default=1.0,
+        help="process speed-up factor: tool speeds multiplied, end time divided (the same stroke)",
+    )
+    p.add_argument("--frames", type=int, default=20, help="number of ParaView frames over the run")
+    p.add_argument("--quiet", action="store_true", help="no progress line")
+    return p
+
+
+def check_common(args: argparse.Namespace) -> None:
+    """Validate the common options before any work."""
+    if not (args.dx > 0 and math.isfinite(args.dx)):
+        raise InputError(f"--dx {args.dx} must be a positive length in metres.")
+    if not (args.time_scale > 0 and math.isfinite(args.time_scale)):
+        raise InputError(f"--time-scale {args.time_scale} must be a positive factor.")
+    if args.end_time is not None and not args.end_time > 0:
+        raise InputError(f"--end-time {args.end_time} must be a positive time in seconds.")
+    if args.frames < 0:
+        raise InputError("--frames must be >= 0.")
+
+
+class Progress:
+    """A one-line progress report on stderr: step, time, particle-steps/s, ETA."""
+
+    def __init__(self, n: int, end_time: float, quiet: bool = False) -> None:
+        self.n, self.end_time, self.quiet = n, end_time, quiet
+        self.t0 = time.perf_counter()
+        self.last = 0.0
+
+    def update(self, sim: Simulation, force: bool = False) -> None:
+        now = time.perf_counter()
+        if self.quiet or (now - self.last < 2.0 and not force):
+            return
+        self.last = now
+        wall = now - self.t0
+        rate = sim.n * sim.step_count / max(wall, 1e-9)
+        frac = min(1.0, sim.t / self.end_time)
+        eta = wall * (1 - frac) / frac if frac > 0 else float("nan")
+        sys.stderr.write(
+            f"\rstep {sim.step_count:8d}  t = {sim.t:.4e} s ({100 * frac:5.1f}%)  "
+            f"{rate:.3g} particle-steps/s  ETA {eta:7.0f} s "
+        )
+        sys.stderr.flush()
+
+
+def run_scene(
+    sim: Simulation,
+    out: Path,
+    end_time: float,
+    history_row: Callable[[Simulation], dict[str, float]],
+    columns: list[str],
+    frames: int = 20,
+    history_every: int = 10,
+    quiet: bool = False,
+    summary: dict[str, Any] | None = None,
+    on_record: Callable[[Simulation, dict[str, float]], None] | None = None,
+) -> dict[str, np.ndarray]:
+    """Run to ``end_time`` [s] writing ``history.csv`` (every ``history_every`` steps), frames and
+    ``summary.json`` into ``out``. An instability stops the run with the outputs so far intact
+    and a last frame of the last good state. Returns the history columns."""
+    out = prepare_output_dir(out)
+    hist = HistoryWriter(out / "history.csv", columns)
+    fw = FrameWriter(out) if frames > 0 else None
+    frame_times = [end_time * k / frames for k in range(frames + 1)] if frames > 0 else []
+    next_frame = 0
+    progress = Progress(sim.n, end_time, quiet)
+    rows: list[dict[str, float]] = []
+    wall0 = time.perf_counter()
+
+    def record(s: Simulation) -> None:
+        row = history_row(s)
+        hist.write(row)
+        rows.append(row)
+        if on_record is not None:
+            on_record(s, row)
+
+    record(sim)
+    status = "completed"
+    message = ""
+    try:
+        while sim.t < end_time * (1 - 1e-12):
+            if fw is not None and next_frame < len(frame_times) and sim.t >= frame_times[next_frame] * (1 - 1e-9):
+                fw.write(sim.t, sim.fields())
+                next_frame += 1
+            sim.step()
+            if sim.step_count % history_every == 0:
+                record(sim)
+            progress.update(sim)
+    except SimulationError as exc:
+        status, message = "unstable", str(exc)
+    finally:
+        if not rows or rows[-1].get("step") != sim.step_count:
+            record(sim)
+        if fw is not None:
+            fw.write(sim.t, sim.fields())
+        hist.close()
+        progress.update(sim, force=True)
+        if not quiet:
+            sys.stderr.write("\n")
+        info = {
+            "status": status,
+            "message": message,
+            "scene": sim.scene.name,
+            "device": sim.device,
+            "particles": sim.n,
+            "dx_m": sim.dx,
+            "steps": sim.step_count,
+            "time_s": sim.t,
+            "wall_s": time.perf_counter() - wall0,
+            "python": platform.python_version(),
+            "settings": vars(sim.settings),
+            "material": vars(sim.material),
+            "final": rows[-1] if rows else {},
+        }
+        try:
+            import warp
+
+            info["warp"] = warp.__version__
+        except ImportError:  # pragma: no cover
+            pass
+        info.update(summary or {})
+        write_json(out / "summary.json", info)
+    if status != "completed":
+        raise SimulationError(message)
+    return {c: np.array([r[c] for r in rows]) for c in columns}
+
+
+def smoothstep_ramp(v_max: float, ramp_time: float) -> tuple[Callable[[float], float], Callable[[float], float]]:
+    """Velocity v(t) rising smoothly (C1) from 0 to v_max over ramp_time [s], and its integral u(t) [m]."""
+
+    def v(t: float) -> float:
+        s = min(max(t / ramp_time, 0.0), 1.0)
+        return v_max * s * s * (3 - 2 * s)
+
+    def u(t: float) -> float:
+        if t < ramp_time:
+            s = max(t, 0.0) / ramp_time
+            return v_max * ramp_time * (s**3 - 0.5 * s**4)
+        return v_max * (0.5 * ramp_time + t - ramp_time)
+
+    return v, u
+
+
+def scene_main(main: Callable[[list[str] | None], int], argv: list[str] | None = None) -> int:
+    """Run a scene's main, turning input errors into a message and exit code 2 (no traceback)."""
+    try:
+        return main(argv)
+    except InputError as exc:
+        sys.stderr.write(f"error: {exc}\n")
+        return 2
+    except SimulationError as exc:
+        sys.stderr.write(f"\nstopped: {exc}\n")
+        return 3
