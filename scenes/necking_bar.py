@@ -74,6 +74,13 @@ def parser():
     )
     p.add_argument("--stroke", type=float, default=STROKE, help="end displacement of the half bar [m]")
     p.add_argument("--no-volume-dissipation", action="store_true", help="switch the D^j term off")
+    p.add_argument(
+        "--h-over-dx",
+        type=float,
+        default=2.0,
+        help="smoothing length over spacing; 2.0 keeps the nearest neighbours where W'' <= 0 (no tensile "
+        "instability); the paper's 1.3 makes the bar tear apart between particle layers before it necks",
+    )
     return p
 
 
@@ -96,7 +103,9 @@ def build(args) -> tuple[ws.Simulation, float, callable]:
     end = body.positions[:, 2] > HALF - 1e-6 * args.dx
     comps = (True, True, True) if args.end_condition == "clamped" else (False, False, True)
     pulled = ws.PrescribedVelocity("end", end, lambda t: (0.0, 0.0, v_end(t)), components=comps)
-    settings = ws.SolverSettings(device=args.device, volume_dissipation=not args.no_volume_dissipation)
+    settings = ws.SolverSettings(
+        device=args.device, volume_dissipation=not args.no_volume_dissipation, h_over_dx=args.h_over_dx
+    )
     sim = ws.Simulation(ws.Scene(body, mat, prescribed=[pulled], name="necking_bar"), settings)
 
     z0 = body.positions[:, 2]
@@ -119,7 +128,23 @@ def build(args) -> tuple[ws.Simulation, float, callable]:
         }
 
     end_time = full_time if args.end_time is None else min(args.end_time, full_time)
+    sim.layer_ids = np.rint((z0 - z0.min()) / dz).astype(int)  # for radius_profile
     return sim, end_time, row
+
+
+def radius_profile(sim: ws.Simulation) -> tuple[np.ndarray, np.ndarray]:
+    """Current mean height [m] and equivalent radius sqrt(4 A / pi) [m] of each particle layer of
+    the gauge length, A the layer's volume over its current thickness."""
+    ids = sim.layer_ids
+    z = sim.state.X.numpy()[:, 2]
+    V = sim.state.V.numpy()
+    n = ids.max() + 1
+    zm = np.array([z[ids == k].mean() for k in range(n)])
+    vol = np.array([V[ids == k].sum() for k in range(n)])
+    edges = np.concatenate([[0.0], 0.5 * (zm[1:] + zm[:-1]), [zm[-1] + 0.5 * (zm[-1] - zm[-2])]])
+    radius = np.sqrt(4.0 * vol / np.diff(edges) / np.pi)
+    gauge = zm < zm[-1] - (GRIP_LAYERS + 0.5) * (zm[-1] - zm[-2])  # not the grip nor the end layer
+    return zm[gauge], radius[gauge]
 
 
 def read_reference(path: Path) -> dict[str, np.ndarray]:

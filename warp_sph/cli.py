@@ -1,0 +1,54 @@
+"""The ``warp-sph`` command: ``info`` (versions and devices) and ``run SCENE.py [options]``."""
+
+from __future__ import annotations
+
+import argparse
+import runpy
+import sys
+from pathlib import Path
+
+
+def _info() -> int:
+    import numpy
+    import warp as wp
+
+    wp.config.quiet = True
+    wp.init()
+    import warp_sph
+
+    print(f"warp-sph {warp_sph.__version__}")
+    print(f"warp {wp.__version__}, numpy {numpy.__version__}, python {sys.version.split()[0]}")
+    for d in wp.get_devices():
+        mem = f", {d.total_memory / 2**30:.1f} GiB" if d.is_cuda else ""
+        print(f"device {d.alias}: {d.name}{mem}")
+    return 0
+
+
+def _run(script: str, rest: list[str]) -> int:
+    path = Path(script)
+    if not path.is_file():
+        sys.stderr.write(f"error: scene script '{script}' not found: give the path of a file in scenes/.\n")
+        return 2
+    sys.argv = [str(path), *rest]
+    try:
+        runpy.run_path(str(path), run_name="__main__")
+    except SystemExit as exc:
+        return int(exc.code or 0)
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the ``warp-sph`` command."""
+    p = argparse.ArgumentParser(prog="warp-sph", description="Updated Lagrangian upwind SPH for metal forming.")
+    sub = p.add_subparsers(dest="command", required=True)
+    sub.add_parser("info", help="Warp version and the devices found")
+    r = sub.add_parser("run", help="run a scene script; options after it go to the scene (see SCENE.py --help)")
+    r.add_argument("script", help="path of a scene script, e.g. scenes/necking_bar.py")
+    args, rest = p.parse_known_args(argv)
+    if args.command == "info":
+        return _info()
+    return _run(args.script, rest)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
