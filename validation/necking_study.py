@@ -1,0 +1,117 @@
+"""Necking-bar resolution study (VALIDATION.md §A): run the scene at several dx, then tabulate.
+
+    python validation/necking_study.py run --device cuda:0 --radius-counts 8 12 16 --out results/necking
+    python validation/necking_study.py table --out results/necking     # CSV + plot from the runs
+
+Writes OUT/necking_study.csv (one row per resolution: r/r0 at u = 2, 4, 5, 6, 7 mm, peak force
+and where it occurs, with the FE reference in the first row) and OUT/necking_study.png.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "scenes"))
+sys.path.insert(0, str(ROOT))
+
+import necking_bar  # noqa: E402
+
+from warp_sph.io import read_history  # noqa: E402
+
+U_MM = (2.0, 4.0, 5.0, 6.0, 7.0)
+
+
+def run(args: argparse.Namespace) -> None:
+    for n in args.radius_counts:
+        dx = necking_bar.R0 / n
+        out = args.out / f"n{n}"
+        cmd = [sys.executable, str(ROOT / "scenes" / "necking_bar.py"), "--device", args.device]
+        cmd += ["--dx", f"{dx:.6e}", "--time-scale", str(args.time_scale), "--out", str(out)]
+        cmd += ["--frames", str(args.frames), "--quiet"]
+        print(" ".join(cmd), flush=True)
+        subprocess.run(cmd, check=False)
+
+
+def row_of(label: str, u_mm: np.ndarray, r_ratio: np.ndarray, force_kn: np.ndarray, extra: dict) -> dict:
+    k = int(np.argmax(force_kn))
+    row = {"case": label, **extra}
+    for u in U_MM:
+        row[f"r_over_r0_at_{u:g}mm"] = float(np.interp(u, u_mm, r_ratio)) if u_mm.max() >= u - 1e-9 else np.nan
+    row["peak_force_kN"] = float(force_kn[k])
+    row["peak_at_mm"] = float(u_mm[k])
+    return row
+
+
+def table(args: argparse.Namespace) -> None:
+    ref = necking_bar.read_reference(necking_bar.REFERENCE)
+    rows = [row_of("FE reference", ref["end_displacement_mm"], ref["r_over_r0"], ref["force_kN"], {"dx_mm": 0})]
+    curves = []
+    for d in sorted(args.out.glob("n*"), key=lambda p: int(p.name[1:])):
+        if not (d / "history.csv").exists():
+            continue
+        h = read_history(d / "history.csv")
+        u, r, f = 1e3 * h["end_displacement"], h["neck_radius"] / necking_bar.R0, 1e-3 * h["force"]
+        n = int(d.name[1:])
+        extra = {"dx_mm": 1e3 * necking_bar.R0 / n, "particles_across_radius": n}
+        summary = d / "summary.json"
+        if summary.exists():
+            import json
+
+            s = json.loads(summary.read_text())
+            extra.update({"particles": s.get("particles"), "wall_s": round(s.get("wall_s", 0), 1),
+                          "device": s.get("device"), "status": s.get("status")})  # fmt: skip
+        ref_r = np.interp(u, ref["end_displacement_mm"], ref["r_over_r0"])
+        extra["max_curve_error"] = float(np.max(np.abs(r - ref_r) / ref_r))
+        rows.append(row_of(f"r0/{n}", u, r, f, extra))
+        curves.append((n, u, r, f))
+    keys = list(dict.fromkeys(k for r in rows for k in r))
+    with (args.out / "necking_study.csv").open("w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=keys)
+        w.writeheader()
+        w.writerows(rows)
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.2))
+    a1.plot(ref["end_displacement_mm"], ref["r_over_r0"], "k--", label="FE reference")
+    a2.plot(ref["end_displacement_mm"], ref["force_kN"], "k--", label="FE reference")
+    for n, u, r, f in curves:
+        a1.plot(u, r, label=f"warp-sph, {n} particles across r0")
+        a2.plot(u, f, label=f"warp-sph, {n} across r0")
+    a1.set_xlabel("end displacement u [mm]")
+    a1.set_ylabel("r / r0 at the neck")
+    a2.set_xlabel("end displacement u [mm]")
+    a2.set_ylabel("force of the whole bar [kN]")
+    for a in (a1, a2):
+        a.grid(alpha=0.3)
+        a.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(args.out / "necking_study.png", dpi=120)
+    for r in rows:
+        print(r)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("action", choices=["run", "table"])
+    ap.add_argument("--device", default="cpu")
+    ap.add_argument("--radius-counts", type=int, nargs="+", default=[8, 12, 16], help="particles across r0")
+    ap.add_argument("--time-scale", type=float, default=10.0, help="pulling speed = 1 m/s x this")
+    ap.add_argument("--frames", type=int, default=8)
+    ap.add_argument("--out", type=Path, default=Path("results/necking"))
+    args = ap.parse_args()
+    args.out.mkdir(parents=True, exist_ok=True)
+    run(args) if args.action == "run" else table(args)
+
+
+if __name__ == "__main__":
+    main()
