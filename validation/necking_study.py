@@ -53,7 +53,8 @@ def table(args: argparse.Namespace) -> None:
     ref = necking_bar.read_reference(necking_bar.REFERENCE)
     rows = [row_of("FE reference", ref["end_displacement_mm"], ref["r_over_r0"], ref["force_kN"], {"dx_mm": 0})]
     curves = []
-    for d in sorted(args.out.glob("n*"), key=lambda p: int(p.name[1:])):
+    runs = [p for p in args.out.glob("n*") if p.is_dir() and p.name[1:].isdigit()]
+    for d in sorted(runs, key=lambda p: int(p.name[1:])):
         if not (d / "history.csv").exists():
             continue
         h = read_history(d / "history.csv")
