@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from warp_sph.dies import FlatDie
 from warp_sph.errors import InputError
 from warp_sph.material import Material
 from warp_sph.particles import Body, SymmetryPlane
@@ -73,6 +74,7 @@ class Scene:
         symmetry_planes: Extra symmetry planes (those the body was aligned with are included).
         prescribed: Prescribed velocities on particle sets.
         initial_velocity: (N, 3) array [m/s], or a function of the positions (N, 3) [m] giving one.
+        dies: Rigid dies in contact with the body.
         name: Scene label.
     """
 
@@ -81,7 +83,21 @@ class Scene:
     symmetry_planes: list[SymmetryPlane] = field(default_factory=list)
     prescribed: list[PrescribedVelocity] = field(default_factory=list)
     initial_velocity: np.ndarray | Callable[[np.ndarray], np.ndarray] | None = None
+    dies: list[FlatDie] = field(default_factory=list)
     name: str = "scene"
+
+    def __post_init__(self) -> None:
+        names = [d.name for d in self.dies]
+        if len(set(names)) != len(names):
+            raise InputError(f"die names must be distinct, got {names}.")
+        for die in self.dies:
+            inside = die.distance(self.body.positions) < 0
+            if np.any(inside):
+                i = int(np.argmax(inside))
+                raise InputError(
+                    f"{int(inside.sum())} particles start inside die '{die.name}' (e.g. particle {i} at "
+                    f"{self.body.positions[i].tolist()} m): move the die or the body apart."
+                )
 
     @property
     def planes(self) -> list[SymmetryPlane]:

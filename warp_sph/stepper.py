@@ -23,6 +23,7 @@ import warp as wp
 from kernels import (
     angular,
     constitutive,
+    contact,
     correction,
     diagnostics,
     fluxes,
@@ -156,6 +157,10 @@ class Simulation:
         self.stab.linear = 1.0 if self.settings.reconstruction == "linear" else 0.0
         self._build_constraints()
         self.profile: dict[str, float] | None = None
+        # dies: positions integrated on the host with the particles' RK combination
+        self.die_points = [np.array(dd.point, dtype=float) for dd in scene.dies]
+        self.die_force = [wp.zeros(self.n, dtype=wp.vec3d, device=d) for _ in scene.dies]
+        self.contact_gap = 0.5 * body.dx
 
     # ------------------------------------------------------------------ set-up
     def _phase(self, name: str) -> contextlib.AbstractContextManager:
@@ -255,8 +260,12 @@ class Simulation:
         with phase("neighbours"):
             self.update_neighbours()  # §1: reference configuration of this step
         self.state.reaction.zero_()
+        for f in self.die_force:
+            f.zero_()
         dt = self.info.dt
-        for A, B, W, _t_eval, t_out in SSP_RK3:
+        die_n = [p.copy() for p in self.die_points]
+        die_stage = [p.copy() for p in self.die_points]
+        for A, B, W, t_eval, t_out in SSP_RK3:
             with phase("stress"):
                 self._stress()  # §5: constitutive update from the history frozen at t_n
             with phase("gradients"):
@@ -269,8 +278,14 @@ class Simulation:
             with phase("update"):
                 self._set_prescribed_velocity(self.t + t_out * dt)  # §6
                 self._rk_update(A, B, W)  # P-27..29 and constraints
+            if self.scene.dies:
+                with phase("contact"):
+                    for k, die in enumerate(self.scene.dies):  # die positions by the same RK stage
+                        die_stage[k] = A * die_n[k] + B * (die_stage[k] + dt * die.velocity_at(self.t + t_eval * dt))
+                    self._contact(die_stage, self.t + t_out * dt, W / (B * dt))  # §6 rigid dies
         with phase("commit"):
             self._commit()  # F, H, J, history, V, X
+        self.die_points = die_stage
         self.t += dt
         self.step_count += 1
         if self.step_count % self.settings.health_check_interval == 0:
@@ -396,6 +411,29 @@ class Simulation:
             outputs=[s.v, s.x, s.f, s.h, s.j, s.reaction],
             device=self.device,
         )
+
+    def _contact(self, die_points: list[np.ndarray], t: float, weight_over_bdt: float) -> None:
+        s = self.state
+        for k, die in enumerate(self.scene.dies):
+            pd = contact.PlaneDie()
+            pd.point = wp.vec3d(*die_points[k])
+            pd.normal = wp.vec3d(*die.normal)
+            pd.velocity = wp.vec3d(*die.velocity_at(t))
+            pd.mu = die.mu if math.isfinite(die.mu) else 1.0e300
+            wp.launch(
+                contact.plane_die_contact,
+                dim=self.n,
+                inputs=[pd, self.contact_gap, weight_over_bdt, s.mass],
+                outputs=[s.v, s.x, self.die_force[k]],
+                device=self.device,
+            )
+
+    def die_reaction(self, name: str) -> np.ndarray:
+        """Force [N] of the body on die ``name`` over the last step (the load on the press)."""
+        for k, die in enumerate(self.scene.dies):
+            if die.name == name:
+                return np.sum(self.die_force[k].numpy(), axis=0)
+        raise InputError(f"no die '{name}': the dies are {[d.name for d in self.scene.dies]}.")
 
     def _commit(self) -> None:
         s = self.state

@@ -1,0 +1,79 @@
+"""Issue 4: kinematic Coulomb contact with flat dies (METHOD.md §6)."""
+
+import math
+
+import numpy as np
+import pytest
+import warp as wp
+
+import warp_sph as ws
+from kernels import contact
+from warp_sph.dies import FlatDie
+
+
+def contact_kernel(v, x, mu, die_velocity=(0.0, 0.0, 0.0), gap=0.5e-3):
+    """Apply the die contact once to particles (N, 3) on a floor z = 0 (normal +z)."""
+    die = contact.PlaneDie()
+    die.point, die.normal = wp.vec3d(0.0, 0.0, 0.0), wp.vec3d(0.0, 0.0, 1.0)
+    die.velocity, die.mu = wp.vec3d(*die_velocity), mu if math.isfinite(mu) else 1e300
+    n = len(v)
+    va, xa = wp.array(v, dtype=wp.vec3d), wp.array(x, dtype=wp.vec3d)
+    force = wp.zeros(n, dtype=wp.vec3d)
+    mass = wp.array(np.ones(n), dtype=wp.float64)
+    wp.launch(contact.plane_die_contact, dim=n, inputs=[die, gap, 1.0, mass], outputs=[va, xa, force])
+    return va.numpy(), xa.numpy(), force.numpy()
+
+
+@pytest.mark.parametrize("mu", [0.0, 0.3, math.inf])
+def test_single_particles(mu):
+    rng = np.random.default_rng(0)
+    v = rng.normal(size=(200, 3))
+    x = np.c_[rng.uniform(-1, 1, (200, 2)) * 1e-3, rng.uniform(-0.2e-3, 1.0e-3, 200)]
+    v_new, x_new, f = contact_kernel(v, x, mu)
+    inside = x[:, 2] < 0.5e-3
+    approaching = inside & (v[:, 2] < 0)
+    assert np.all(x_new[:, 2] >= 0.5e-3 - 1e-15), "projected back to the gap dx/2"
+    np.testing.assert_array_equal(v_new[~inside], v[~inside])
+    assert np.all(v_new[approaching, 2] >= -1e-15), "the normal approach is removed"
+    dvn = v_new[approaching, 2] - v[approaching, 2]
+    dvt = np.linalg.norm(v_new[approaching, :2] - v[approaching, :2], axis=1)
+    vt = np.linalg.norm(v[approaching, :2], axis=1)
+    if mu == 0.0:
+        np.testing.assert_allclose(v_new[:, :2], v[:, :2], rtol=0, atol=0)
+    elif math.isinf(mu):
+        np.testing.assert_allclose(v_new[approaching, :2], 0.0, atol=1e-15)
+    else:
+        assert np.all(dvt <= mu * dvn * (1 + 1e-12)), "Coulomb: |dv_t| <= mu |dv_n|"
+        assert np.all(dvt <= vt * (1 + 1e-12)), "friction never reverses the sliding"
+    np.testing.assert_allclose(f, -(v_new - v), atol=1e-15)  # force on the die = -impulse / dt
+
+
+def test_frictionless_landing_keeps_tangential_momentum(copper):
+    body = ws.box((0, 0, 0), (4e-3, 4e-3, 4e-3), 1e-3)
+    v0 = np.tile([2.0, 0.0, -1.0], (body.count, 1))
+    die = FlatDie("floor", point=(0, 0, -1e-6), normal=(0, 0, 1), mu=0.0)
+    sim = ws.Simulation(ws.Scene(body, copper, initial_velocity=v0, dies=[die]))
+    p0 = sim.linear_momentum()
+    for _ in range(60):
+        sim.step()
+        assert abs(sim.die_reaction("floor")[0]) < 1e-9
+    p = sim.linear_momentum()
+    assert abs(p[0] - p0[0]) < 1e-12 * abs(p0[0])
+    assert p[2] > p0[2], "the floor pushed the block back"
+    assert sim.state.X.numpy()[:, 2].min() >= -1e-6 + 0.5 * sim.dx - 1e-12
+
+
+def test_sticking_die_carries_the_contact_layer(copper):
+    body = ws.box((0, 0, 0), (4e-3, 4e-3, 4e-3), 1e-3)
+    vd = np.array([0.5, 0.0, -0.5])  # the top die slides and presses
+    top = FlatDie("top", point=(0, 0, 4e-3 + 1e-9), normal=(0, 0, -1), velocity=vd, mu=math.inf)
+    floor = FlatDie("floor", point=(0, 0, -1e-9), normal=(0, 0, 1), mu=math.inf)
+    sim = ws.Simulation(ws.Scene(body, copper, dies=[top, floor]))
+    sim.run(steps=200)
+    ux = sim.state.X.numpy()[:, 0] - sim.scene.body.positions[:, 0]
+    top_layer = sim.scene.body.positions[:, 2] > 3e-3
+    bottom_layer = sim.scene.body.positions[:, 2] < 1e-3
+    die_ux = vd[0] * sim.t
+    # the contact layers follow their dies (contact is lost only in the instants of elastic rebound)
+    assert abs(ux[top_layer].mean() / die_ux - 1) < 0.1, f"top layer {ux[top_layer].mean() / die_ux:.3f} of the die"
+    assert abs(ux[bottom_layer].mean() / die_ux) < 0.1, f"bottom layer {ux[bottom_layer].mean() / die_ux:.3f}"
