@@ -1,4 +1,4 @@
-"""The ``warp-sph`` command: ``info`` (versions and devices) and ``run SCENE.py [options]``."""
+"""The ``warp-sph`` command: ``info``, ``run SCENE.py [options]``, ``render OUT --field F --time T``."""
 
 from __future__ import annotations
 
@@ -44,9 +44,27 @@ def main(argv: list[str] | None = None) -> int:
     sub.add_parser("info", help="Warp version and the devices found")
     r = sub.add_parser("run", help="run a scene script; options after it go to the scene (see SCENE.py --help)")
     r.add_argument("script", help="path of a scene script, e.g. scenes/necking_bar.py")
+    rd = sub.add_parser("render", help="offscreen PNG snapshot of a run's frame")
+    rd.add_argument("run_dir", help="the --out folder of a scene run")
+    rd.add_argument("--field", default="peeq", help="pressure, von_mises, peeq, J, displacement, velocity, neighbours")
+    rd.add_argument("--time", type=float, default=None, help="process time [s]; the nearest frame (default: last)")
+    rd.add_argument("--mirror", default="", help="axes to mirror across, e.g. xy for a quarter model")
+    rd.add_argument("--view", default="iso", choices=["iso", "xy", "xz", "yz"], help="camera direction")
+    rd.add_argument("--png", default=None, help="output PNG path")
     args, rest = p.parse_known_args(argv)
     if args.command == "info":
         return _info()
+    if args.command == "render":
+        from warp_sph.errors import InputError
+        from warp_sph.render import render
+
+        try:
+            out = render(args.run_dir, args.field, args.time, args.png, args.mirror, view=args.view)
+        except InputError as exc:
+            sys.stderr.write(f"error: {exc}\n")
+            return 2
+        print(out)
+        return 0
     return _run(args.script, rest)
 
 
