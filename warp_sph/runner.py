@@ -85,6 +85,7 @@ def run_scene(
     quiet: bool = False,
     summary: dict[str, Any] | None = None,
     on_record: Callable[[Simulation, dict[str, float]], None] | None = None,
+    on_step: Callable[[Simulation], None] | None = None,
 ) -> dict[str, np.ndarray]:
     """Run to ``end_time`` [s] writing ``history.csv`` (every ``history_every`` steps), frames and
     ``summary.json`` into ``out``. An instability stops the run with the outputs so far intact
@@ -114,6 +115,8 @@ def run_scene(
                 fw.write(sim.t, sim.fields())
                 next_frame += 1
             sim.step()
+            if on_step is not None:
+                on_step(sim)
             if sim.step_count % history_every == 0:
                 record(sim)
             progress.update(sim)

@@ -1,0 +1,154 @@
+"""Forging (upsetting) of a circular plate between flat dies (the paper's §3.2, VALIDATION.md §B).
+
+A disc of radius 80 mm and height 32 mm of the Table 2 copper, a quarter model (mirror planes
+x = 0 and y = 0) with the full height, on a fixed flat die; the upper die moves down at
+100 mm/s for a 20 mm stroke (0.2 s), reaching that speed smoothly over the first 2% of the
+stroke. Coulomb friction mu on both dies (default 0.1; 0 frictionless, inf sticking).
+
+Time scaling: ``--time-scale S`` multiplies the die speed by S and divides the end time by S
+(the same stroke); inertia is negligible as long as kinetic/internal energy stays small, which
+the history records (a warning is printed above 5%).
+
+Writes OUT/history.csv (step,time,stroke,die_force,kinetic_energy,internal_energy,plastic_work,
+external_work,ke_over_ie; m, N, J; force and energies for the full disc), ParaView frames
+(OUT/particles.pvd), OUT/summary.json with the pressure checkerboard index, OUT/force_stroke.png
+against the slab-method reference, and pressure / PEEQ snapshots at the paper's four times.
+
+    python scenes/plate_forging.py --device cpu --dx 5e-3 --time-scale 100 --out results/plate
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+import warp_sph as ws  # noqa: E402
+from warp_sph.dies import FlatDie  # noqa: E402
+from warp_sph.errors import InputError  # noqa: E402
+from warp_sph.metrics import checkerboard_index  # noqa: E402
+from warp_sph.runner import check_common, common_parser, run_scene, scene_main, smoothstep_ramp  # noqa: E402
+
+R0, H0 = 80e-3, 32e-3  # [m]
+STROKE = 20e-3  # [m]
+SPEED = 0.1  # [m/s] die speed of the paper
+REFERENCE = Path(__file__).resolve().parent / "reference" / "plate_slab.csv"
+COLUMNS = ["step", "time", "stroke", "die_force", "kinetic_energy", "internal_energy", "plastic_work",
+           "external_work", "ke_over_ie"]  # fmt: skip
+PAPER_TIMES = (0.05, 0.1, 0.15, 0.2)  # [s] the snapshots of Fig. 6
+
+
+def parser():
+    p = common_parser(__doc__.split("\n\n")[0], dx=4e-3, end_time=STROKE / SPEED)
+    p.add_argument("--mu", type=float, default=0.1, help="Coulomb friction coefficient on both dies (inf: sticking)")
+    p.add_argument("--stroke", type=float, default=STROKE, help="die stroke [m]")
+    p.add_argument("--no-volume-dissipation", action="store_true", help="switch the D^j term off")
+    return p
+
+
+def build(args):
+    check_common(args)
+    if not (args.mu >= 0) or math.isnan(args.mu):
+        raise InputError(f"--mu {args.mu} must be >= 0 (inf for sticking).")
+    if args.dx > H0 / 4:
+        raise InputError(f"--dx {args.dx:g} m is too coarse for the 32 mm plate: use at most {H0 / 4:g} m.")
+    speed = SPEED * args.time_scale
+    ramp = 0.04 * args.stroke / speed
+    v_die, u_die = smoothstep_ramp(speed, ramp)
+    full_time = ramp + (args.stroke - u_die(ramp)) / speed
+    # particle layers on both die faces (half volume), the dies dx/2 beyond them (METHOD.md §6 gap)
+    body = ws.cylinder(R0, (0.0, H0), args.dx, sector="quarter", node_z=[0.0, H0])
+    gap = 0.5 * args.dx
+    bottom = FlatDie("bottom", point=(0, 0, -gap), normal=(0, 0, 1), mu=args.mu)
+    top = FlatDie("top", point=(0, 0, H0 + gap), normal=(0, 0, -1), velocity=lambda t: (0, 0, -v_die(t)), mu=args.mu)
+    settings = ws.SolverSettings(device=args.device, volume_dissipation=not args.no_volume_dissipation)
+    sim = ws.Simulation(ws.Scene(body, ws.Material.copper(), dies=[bottom, top], name="plate_forging"), settings)
+    work = {"external": 0.0, "t": 0.0}
+
+    def row(s: ws.Simulation) -> dict[str, float]:
+        f_top = s.die_reaction("top")
+        e = s.energies()
+        ke, ie = 4.0 * e["kinetic"], 4.0 * (e["elastic"] + e["plastic"])
+        return {
+            "step": s.step_count,
+            "time": s.t,
+            "stroke": u_die(s.t),
+            "die_force": 4.0 * float(np.linalg.norm(f_top)),
+            "kinetic_energy": ke,
+            "internal_energy": 4.0 * e["elastic"],
+            "plastic_work": 4.0 * e["plastic"],
+            "external_work": work["external"],
+            "ke_over_ie": ke / ie if ie > 0 else 0.0,
+        }
+
+    def on_step(s: ws.Simulation) -> None:  # external work of the moving die, W += -F_on_die . v_die dt
+        work["external"] += -4.0 * float(s.die_reaction("top")[2]) * (-v_die(s.t - 0.5 * s.info.dt)) * s.info.dt
+
+    end_time = full_time if args.end_time is None else min(args.end_time, full_time)
+    return sim, end_time, row, on_step, u_die
+
+
+def read_reference(path: Path) -> dict[str, np.ndarray]:
+    lines = [ln for ln in path.read_text().splitlines() if ln.strip() and not ln.startswith("#")]
+    names = lines[0].split(",")
+    data = np.array([[float(v) for v in ln.split(",")] for ln in lines[1:]])
+    return {n: data[:, i] for i, n in enumerate(names)}
+
+
+def plot(hist: dict[str, np.ndarray], mu: float, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    ref = read_reference(REFERENCE)
+    fig, ax = plt.subplots(figsize=(6, 4.2))
+    for col, style in (("F_mu0_MN", "k--"), ("F_mu0.1_MN", "k-."), ("F_mu0.3_MN", "k:"), ("F_m1.0_MN", "0.6")):
+        ax.plot(ref["stroke_mm"], ref[col], style, label=f"slab {col[2:-3]}")
+    ax.plot(1e3 * hist["stroke"], 1e-6 * hist["die_force"], "C0-", label=f"warp-sph, mu = {mu:g}")
+    ax.set_xlabel("stroke [mm]")
+    ax.set_ylabel("die force, full disc [MN]")
+    ax.set_ylim(0, 1.1e-6 * max(hist["die_force"].max(), 1.0) + 10)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parser().parse_args(argv)
+    sim, end_time, row, on_step, u_die = build(args)
+    warned = {"ke": False}
+
+    def check(s, r):
+        if r["ke_over_ie"] > 0.05 and r["stroke"] > 0.05 * args.stroke and not warned["ke"]:
+            warned["ke"] = True
+            sys.stderr.write(
+                f"\nwarning: kinetic/internal energy {r['ke_over_ie']:.1%} > 5% at t = {s.t:.3e} s: "
+                "the process is not quasi-static; lower --time-scale.\n"
+            )
+
+    info = {"mu": args.mu, "time_scale": args.time_scale, "die_speed_m_per_s": SPEED * args.time_scale}
+    hist = run_scene(sim, args.out, end_time, row, COLUMNS, frames=args.frames, quiet=args.quiet,
+                     on_record=check, on_step=on_step, summary=info)  # fmt: skip
+    cb = checkerboard_index(sim)
+    out = Path(args.out)
+    import json
+
+    summary = json.loads((out / "summary.json").read_text())
+    summary["pressure_checkerboard_index"] = cb
+    (out / "summary.json").write_text(json.dumps(summary, indent=2, default=str))
+    plot(hist, args.mu, out / "force_stroke.png")
+    print(f"stroke {1e3 * hist['stroke'][-1]:.2f} mm, die force {1e-6 * hist['die_force'][-1]:.3f} MN, "
+          f"max KE/IE {hist['ke_over_ie'][5:].max() if len(hist['ke_over_ie']) > 5 else 0:.2e}, "
+          f"checkerboard index {cb:.4f}")  # fmt: skip
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(scene_main(main))
