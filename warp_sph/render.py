@@ -87,7 +87,8 @@ def render(
     plotter = pv.Plotter(off_screen=True, window_size=list(window))
     plotter.set_background("white")
     size = max(3, int(1.0 * window[1] / (np.ptp(pts, axis=0).max() / spacing)))
-    bar = {"title": title, "color": "black", "vertical": True}
+    bar = {"title": title, "color": "black", "vertical": True, "position_x": 0.8, "fmt": "%.3g",
+           "title_font_size": 14, "label_font_size": 12}  # fmt: skip
     plotter.add_mesh(
         cloud, scalars=title, cmap=cmap, render_points_as_spheres=True, point_size=size, scalar_bar_args=bar
     )
