@@ -1,0 +1,84 @@
+"""Particle generation: lattice fills of boxes, cylinders and closed triangle surfaces."""
+
+import math
+
+import meshio
+import numpy as np
+import pytest
+
+import warp_sph as ws
+
+
+def icosphere(radius: float, subdivisions: int = 3):
+    t = (1 + 5**0.5) / 2
+    v = [[-1, t, 0], [1, t, 0], [-1, -t, 0], [1, -t, 0], [0, -1, t], [0, 1, t], [0, -1, -t], [0, 1, -t],
+         [t, 0, -1], [t, 0, 1], [-t, 0, -1], [-t, 0, 1]]  # fmt: skip
+    f = [[0, 11, 5], [0, 5, 1], [0, 1, 7], [0, 7, 10], [0, 10, 11], [1, 5, 9], [5, 11, 4], [11, 10, 2], [10, 7, 6],
+         [7, 1, 8], [3, 9, 4], [3, 4, 2], [3, 2, 6], [3, 6, 8], [3, 8, 9], [4, 9, 5], [2, 4, 11], [6, 2, 10],
+         [8, 6, 7], [9, 8, 1]]  # fmt: skip
+    verts = [np.array(p, float) / np.linalg.norm(p) for p in v]
+    for _ in range(subdivisions):
+        cache, faces = {}, []
+        for a, b, c in f:
+            mids = []
+            for i, j in ((a, b), (b, c), (c, a)):
+                key = (min(i, j), max(i, j))
+                if key not in cache:
+                    m = verts[i] + verts[j]
+                    verts.append(m / np.linalg.norm(m))
+                    cache[key] = len(verts) - 1
+                mids.append(cache[key])
+            ab, bc, ca = mids
+            faces += [[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]
+        f = faces
+    return radius * np.array(verts), np.array(f)
+
+
+def test_fill_of_a_closed_stl_surface(tmp_path):
+    pts, tri = icosphere(10e-3)
+    path = tmp_path / "sphere.stl"
+    meshio.write(path, meshio.Mesh(pts, [("triangle", tri)]))
+    body = ws.from_surface(path, 1e-3)
+    r = np.linalg.norm(body.positions, axis=1)
+    assert r.max() < 10e-3 and r.max() > 9e-3
+    exact = abs(ws.particles.mesh_volume(*ws.particles.read_surface(path)))
+    assert abs(body.volume / exact - 1) < 1e-12, "volumes scaled to the enclosed volume"
+    assert abs(exact / (4 / 3 * math.pi * 1e-6) - 1) < 0.01
+    assert abs(body.count * 1e-9 / exact - 1) < 0.03, "one particle per dx^3 inside"
+    # symmetry alignment: the half sphere x >= 0 by mirror images sits dx/2 off the plane
+    half = ws.from_surface(path, 1e-3, symmetry=[("x", float(pts[:, 0].min()))])
+    assert half.symmetry_planes and np.all(half.positions[:, 0] > pts[:, 0].min())
+
+
+def test_open_surface_is_refused(tmp_path):
+    pts, tri = icosphere(5e-3, 1)
+    path = tmp_path / "open.stl"
+    meshio.write(path, meshio.Mesh(pts, [("triangle", tri[:-3])]))
+    with pytest.raises(ws.InputError, match="not watertight"):
+        ws.from_surface(path, 1e-3)
+
+
+@pytest.mark.parametrize("sector,frac", [("full", 1.0), ("half", 0.5), ("quarter", 0.25)])
+def test_cylinder_sectors(sector, frac):
+    body = ws.cylinder(5e-3, (0.0, 4e-3), 0.5e-3, sector=sector)
+    assert abs(body.volume / (frac * math.pi * 25e-6 * 4e-3) - 1) < 1e-12
+    assert abs(body.count * 0.125e-9 / body.volume - 1) < 0.05
+
+
+def test_bad_dx_is_refused_before_any_work():
+    with pytest.raises(ws.InputError, match="too large"):
+        ws.box((0, 0, 0), (1e-3, 1e-3, 1e-3), 1e-3)
+    with pytest.raises(ws.InputError, match="positive"):
+        ws.box((0, 0, 0), (1e-3, 1e-3, 1e-3), -1e-4)
+
+
+def test_isolated_and_flat_particles_get_a_regularised_correction(copper):
+    # a single sheet of particles (M singular across it) plus one particle far away
+    g = 1e-3 * np.arange(6)
+    sheet = np.stack([a.ravel() for a in np.meshgrid(g, g, [0.0], indexing="ij")], axis=1)
+    body = ws.Body(np.vstack([sheet, [[0.1, 0.1, 0.1]]]), np.full(37, 1e-9), 1e-3)
+    sim = ws.Simulation(ws.Scene(body, copper, initial_velocity=np.tile([0.0, 0.0, 1.0], (37, 1))))
+    sim.run(steps=5)
+    assert sim.info.regularised == 37
+    assert np.all(np.isfinite(sim.state.v_n.numpy())) and np.all(np.isfinite(sim.state.L.numpy()))
+    np.testing.assert_array_equal(sim.state.L.numpy()[-1], 0.0)  # the isolated particle has no gradient
