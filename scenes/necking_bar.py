@@ -31,6 +31,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import warp_sph as ws  # noqa: E402
 from warp_sph.errors import InputError  # noqa: E402
+from warp_sph.io import read_reference_csv  # noqa: E402
 from warp_sph.runner import check_common, common_parser, run_scene, scene_main, smoothstep_ramp  # noqa: E402
 
 R0 = 6.413e-3  # [m]
@@ -147,12 +148,7 @@ def radius_profile(sim: ws.Simulation) -> tuple[np.ndarray, np.ndarray]:
     return zm[gauge], radius[gauge]
 
 
-def read_reference(path: Path) -> dict[str, np.ndarray]:
-    """Columns of a reference CSV whose leading lines are '#' comments."""
-    lines = [ln for ln in path.read_text().splitlines() if ln.strip() and not ln.startswith("#")]
-    names = lines[0].split(",")
-    data = np.array([[float(v) for v in ln.split(",")] for ln in lines[1:]])
-    return {n: data[:, i] for i, n in enumerate(names)}
+read_reference = read_reference_csv
 
 
 def plot(history: dict[str, np.ndarray], path: Path) -> None:
@@ -179,6 +175,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
     sim, end_time, row = build(args)
     hist = run_scene(sim, args.out, end_time, row, COLUMNS, frames=args.frames, quiet=args.quiet,
+                     resume=args.resume, checkpoint_minutes=args.checkpoint_minutes,
                      summary={"end_condition": args.end_condition, "time_scale": args.time_scale,
                               "pulling_speed_m_per_s": BASE_SPEED * args.time_scale})  # fmt: skip
     plot(hist, Path(args.out) / "neck_radius.png")

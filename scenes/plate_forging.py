@@ -30,6 +30,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import warp_sph as ws  # noqa: E402
 from warp_sph.dies import FlatDie  # noqa: E402
 from warp_sph.errors import InputError  # noqa: E402
+from warp_sph.io import read_reference_csv  # noqa: E402
 from warp_sph.metrics import checkerboard_index  # noqa: E402
 from warp_sph.runner import check_common, common_parser, run_scene, scene_main, smoothstep_ramp  # noqa: E402
 
@@ -67,7 +68,6 @@ def build(args):
     top = FlatDie("top", point=(0, 0, H0 + gap), normal=(0, 0, -1), velocity=lambda t: (0, 0, -v_die(t)), mu=args.mu)
     settings = ws.SolverSettings(device=args.device, volume_dissipation=not args.no_volume_dissipation)
     sim = ws.Simulation(ws.Scene(body, ws.Material.copper(), dies=[bottom, top], name="plate_forging"), settings)
-    work = {"external": 0.0, "t": 0.0}
 
     def row(s: ws.Simulation) -> dict[str, float]:
         f_top = s.die_reaction("top")
@@ -81,22 +81,15 @@ def build(args):
             "kinetic_energy": ke,
             "internal_energy": 4.0 * e["elastic"],
             "plastic_work": 4.0 * e["plastic"],
-            "external_work": work["external"],
+            "external_work": 4.0 * s.external_work,
             "ke_over_ie": ke / ie if ie > 0 else 0.0,
         }
 
-    def on_step(s: ws.Simulation) -> None:  # external work of the moving die, W += -F_on_die . v_die dt
-        work["external"] += -4.0 * float(s.die_reaction("top")[2]) * (-v_die(s.t - 0.5 * s.info.dt)) * s.info.dt
-
     end_time = full_time if args.end_time is None else min(args.end_time, full_time)
-    return sim, end_time, row, on_step, u_die
+    return sim, end_time, row
 
 
-def read_reference(path: Path) -> dict[str, np.ndarray]:
-    lines = [ln for ln in path.read_text().splitlines() if ln.strip() and not ln.startswith("#")]
-    names = lines[0].split(",")
-    data = np.array([[float(v) for v in ln.split(",")] for ln in lines[1:]])
-    return {n: data[:, i] for i, n in enumerate(names)}
+read_reference = read_reference_csv
 
 
 def plot(hist: dict[str, np.ndarray], mu: float, path: Path) -> None:
@@ -122,7 +115,7 @@ def plot(hist: dict[str, np.ndarray], mu: float, path: Path) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
-    sim, end_time, row, on_step, u_die = build(args)
+    sim, end_time, row = build(args)
     warned = {"ke": False}
 
     def check(s, r):
@@ -135,7 +128,8 @@ def main(argv: list[str] | None = None) -> int:
 
     info = {"mu": args.mu, "time_scale": args.time_scale, "die_speed_m_per_s": SPEED * args.time_scale}
     hist = run_scene(sim, args.out, end_time, row, COLUMNS, frames=args.frames, quiet=args.quiet,
-                     on_record=check, on_step=on_step, summary=info)  # fmt: skip
+                     on_record=check, summary=info, resume=args.resume,
+                     checkpoint_minutes=args.checkpoint_minutes)  # fmt: skip
     cb = checkerboard_index(sim)
     out = Path(args.out)
     import json

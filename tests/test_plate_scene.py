@@ -17,9 +17,8 @@ def test_coarse_plate_forging_full_stroke(tmp_path):
     args = plate_forging.parser().parse_args(
         ["--dx", str(dx), "--time-scale", "100", "--out", str(tmp_path), "--frames", "2", "--quiet"]
     )
-    sim, end_time, row, on_step, u_die = plate_forging.build(args)
-    hist = plate_forging.run_scene(sim, tmp_path, end_time, row, plate_forging.COLUMNS, frames=2, quiet=True,
-                                   on_step=on_step)  # fmt: skip
+    sim, end_time, row = plate_forging.build(args)
+    hist = plate_forging.run_scene(sim, tmp_path, end_time, row, plate_forging.COLUMNS, frames=2, quiet=True)
     assert hist["stroke"][-1] > 0.0199, "the full 20 mm stroke"
     after_yield = hist["stroke"] > 1e-3
     # after the start-up (the die reaches its speed over the first 0.8 mm) the load rises steadily

@@ -65,14 +65,24 @@ class HistoryWriter:
 
     Args:
         path: CSV file.
-        columns: Column names, in order.
+        columns: Column names, in order; the first is the step number.
+        resume_step: Continue an earlier history: keep its regular records up to this step.
+        every: Steps between regular records.
     """
 
-    def __init__(self, path: Path, columns: Sequence[str]) -> None:
+    def __init__(self, path: Path, columns: Sequence[str], resume_step: int | None = None, every: int = 1) -> None:
         self.path = Path(path)
         self.columns = list(columns)
-        self._fh = self.path.open("w", buffering=1)
-        self._fh.write(",".join(self.columns) + "\n")
+        kept: list[str] = []
+        if resume_step is not None and self.path.exists():  # keep the records up to the checkpoint
+            lines = self.path.read_text().splitlines()
+            if lines and lines[0].split(",") == self.columns:
+                steps = [(ln, int(float(ln.split(",")[0]))) for ln in lines[1:] if ln]
+                kept = [ln for ln, k in steps if k <= resume_step and k % every == 0]  # the regular records
+        header = ",".join(self.columns) + "\n"
+        atomic_write_bytes(self.path, (header + "".join(ln + "\n" for ln in kept)).encode())
+        self.kept = len(kept)
+        self._fh = self.path.open("a", buffering=1)
 
     def write(self, row: dict[str, float]) -> None:
         """Append one record; every column must be present."""
@@ -91,6 +101,14 @@ def _fmt(v: float) -> str:
     if isinstance(v, (int, np.integer)):
         return str(int(v))
     return repr(float(v))
+
+
+def read_reference_csv(path: str | Path) -> dict[str, np.ndarray]:
+    """Columns of a reference-data CSV whose leading lines are '#' comments (scenes/reference/)."""
+    lines = [ln for ln in Path(path).read_text().splitlines() if ln.strip() and not ln.startswith("#")]
+    names = lines[0].split(",")
+    data = np.array([[float(v) for v in ln.split(",")] for ln in lines[1:]])
+    return {n: data[:, i] for i, n in enumerate(names)}
 
 
 def read_history(path: str | Path) -> dict[str, np.ndarray]:
@@ -115,11 +133,17 @@ class FrameWriter:
         "neighbours": "1",
     }
 
-    def __init__(self, out: Path, name: str = "particles") -> None:
+    def __init__(self, out: Path, name: str = "particles", resume_time: float | None = None) -> None:
         self.dir = Path(out) / "frames"
         self.dir.mkdir(parents=True, exist_ok=True)
         self.name = name
         self.entries: list[tuple[float, str]] = []
+        pvd = Path(out) / f"{name}.pvd"
+        if resume_time is not None and pvd.exists():  # continue the collection of an earlier run
+            import re
+
+            items = re.findall(r'timestep="([^"]+)"\s+file="([^"]+)"', pvd.read_text())
+            self.entries = [(float(t), f) for t, f in items if float(t) <= resume_time * (1 + 1e-12)]
 
     def write(self, t: float, fields: dict[str, np.ndarray]) -> Path:
         """Write the frame of time t [s] and update the PVD collection."""

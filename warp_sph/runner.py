@@ -34,6 +34,10 @@ def common_parser(description: str, dx: float, end_time: float) -> argparse.Argu
         help="process speed-up factor: tool speeds multiplied, end time divided (the same stroke)",
     )
     p.add_argument("--frames", type=int, default=20, help="number of ParaView frames over the run")
+    p.add_argument("--resume", action="store_true", help="continue the run in --out from its last checkpoint")
+    p.add_argument(
+        "--checkpoint-minutes", type=float, default=10.0, help="wall-clock minutes between checkpoints (atomic)"
+    )
     p.add_argument("--quiet", action="store_true", help="no progress line")
     return p
 
@@ -48,6 +52,8 @@ def check_common(args: argparse.Namespace) -> None:
         raise InputError(f"--end-time {args.end_time} must be a positive time in seconds.")
     if args.frames < 0:
         raise InputError("--frames must be >= 0.")
+    if args.resume and not (args.out / "checkpoint.npz").is_file():
+        raise InputError(f"--resume: no checkpoint.npz in '{args.out}': give the --out folder of an earlier run.")
 
 
 class Progress:
@@ -86,17 +92,32 @@ def run_scene(
     summary: dict[str, Any] | None = None,
     on_record: Callable[[Simulation, dict[str, float]], None] | None = None,
     on_step: Callable[[Simulation], None] | None = None,
+    resume: bool = False,
+    checkpoint_minutes: float = 10.0,
+    checkpoint_every: int | None = None,
 ) -> dict[str, np.ndarray]:
-    """Run to ``end_time`` [s] writing ``history.csv`` (every ``history_every`` steps), frames and
-    ``summary.json`` into ``out``. An instability stops the run with the outputs so far intact
-    and a last frame of the last good state. Returns the history columns."""
+    """Run to ``end_time`` [s] writing ``history.csv`` (every ``history_every`` steps), frames,
+    ``checkpoint.npz`` (every ``checkpoint_minutes`` of wall time or ``checkpoint_every`` steps,
+    and at the end) and ``summary.json`` into ``out``. With ``resume`` the run continues from the
+    checkpoint in ``out`` and gives the same history as an uninterrupted run. An instability stops
+    the run with the outputs so far intact (the last checkpoint is of a good state) and a last
+    frame. Returns the history columns (from the start of the run)."""
     out = prepare_output_dir(out)
-    hist = HistoryWriter(out / "history.csv", columns)
-    fw = FrameWriter(out) if frames > 0 else None
+    ckpt = out / "checkpoint.npz"
+    if resume:
+        sim.restore(ckpt)
+    hist = HistoryWriter(out / "history.csv", columns, sim.step_count if resume else None, history_every)
+    fw = FrameWriter(out, resume_time=sim.t if resume else None) if frames > 0 else None
     frame_times = [end_time * k / frames for k in range(frames + 1)] if frames > 0 else []
-    next_frame = 0
+    next_frame = len(fw.entries) if fw is not None else 0
+    last_ckpt = time.perf_counter()
     progress = Progress(sim.n, end_time, quiet)
     rows: list[dict[str, float]] = []
+    if resume and hist.kept:
+        from warp_sph.io import read_history
+
+        old = read_history(out / "history.csv")
+        rows = [{c: float(old[c][i]) for c in columns} for i in range(len(old[columns[0]]))]
     wall0 = time.perf_counter()
 
     def record(s: Simulation) -> None:
@@ -106,7 +127,8 @@ def run_scene(
         if on_record is not None:
             on_record(s, row)
 
-    record(sim)
+    if not rows:
+        record(sim)
     status = "completed"
     message = ""
     try:
@@ -119,14 +141,24 @@ def run_scene(
                 on_step(sim)
             if sim.step_count % history_every == 0:
                 record(sim)
+            due = checkpoint_every is not None and sim.step_count % checkpoint_every == 0
+            if due or time.perf_counter() - last_ckpt > 60.0 * checkpoint_minutes:
+                sim.check_health()  # never checkpoint a bad state
+                sim.checkpoint(ckpt)
+                last_ckpt = time.perf_counter()
             progress.update(sim)
     except SimulationError as exc:
         status, message = "unstable", str(exc)
+    except BaseException as exc:  # interrupted: keep the last periodic checkpoint, write no new one
+        status, message = "interrupted", repr(exc)
+        raise
     finally:
         if not rows or rows[-1].get("step") != sim.step_count:
             record(sim)
         if fw is not None:
             fw.write(sim.t, sim.fields())
+        if status == "completed":
+            sim.checkpoint(ckpt)
         hist.close()
         progress.update(sim, force=True)
         if not quiet:

@@ -12,10 +12,12 @@ A step:
 from __future__ import annotations
 
 import contextlib
+import json
 import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import warp as wp
@@ -158,6 +160,8 @@ class Simulation:
         self._build_constraints()
         self.profile: dict[str, float] | None = None
         # dies: positions integrated on the host with the particles' RK combination
+        self.external_work = 0.0  # work done on the body by the dies [J] (modelled part)
+        self._partial_vec = wp.zeros(self.n_chunks, dtype=wp.vec3d, device=d)
         self.die_points = [np.array(dd.point, dtype=float) for dd in scene.dies]
         self.die_force = [wp.zeros(self.n, dtype=wp.vec3d, device=d) for _ in scene.dies]
         self.contact_gap = 0.5 * body.dx
@@ -286,6 +290,10 @@ class Simulation:
         with phase("commit"):
             self._commit()  # F, H, J, history, V, X
         self.die_points = die_stage
+        for k, die in enumerate(self.scene.dies):  # W += -F_on_die . v_die(t + dt/2) dt
+            self.external_work -= dt * float(
+                np.dot(self._sum_vec3(self.die_force[k]), die.velocity_at(self.t + 0.5 * dt))
+            )
         self.t += dt
         self.step_count += 1
         if self.step_count % self.settings.health_check_interval == 0:
@@ -428,11 +436,18 @@ class Simulation:
                 device=self.device,
             )
 
+    def _sum_vec3(self, arr: wp.array) -> np.ndarray:
+        """Deterministic sum of a vec3d array: fixed chunks on the device, then the partials on the host."""
+        wp.launch(
+            reduce.chunk_sum, dim=self.n_chunks, inputs=[arr, self.n, self.chunk, self._partial_vec], device=self.device
+        )
+        return np.sum(self._partial_vec.numpy(), axis=0)
+
     def die_reaction(self, name: str) -> np.ndarray:
         """Force [N] of the body on die ``name`` over the last step (the load on the press)."""
         for k, die in enumerate(self.scene.dies):
             if die.name == name:
-                return np.sum(self.die_force[k].numpy(), axis=0)
+                return self._sum_vec3(self.die_force[k])
         raise InputError(f"no die '{name}': the dies are {[d.name for d in self.scene.dies]}.")
 
     def _commit(self) -> None:
@@ -487,6 +502,51 @@ class Simulation:
                 f"Likely causes: time step too large (cfl = {self.settings.cfl}), too few neighbours "
                 f"(max {self.info.max_neighbours}), or a boundary moving too fast for dt = {self.info.dt:.3e} s."
             )
+
+    # ------------------------------------------------------------------ checkpoints
+    def checkpoint(self, path: str | Path) -> None:
+        """Write the complete state atomically (temporary file, then rename) to ``path`` (.npz)."""
+        import io as _io
+
+        from warp_sph.io import atomic_write_bytes
+
+        arrays = {f"state_{k}": v for k, v in self.state.numpy().items()}
+        for k, f in enumerate(self.die_force):
+            arrays[f"die_force_{k}"] = f.numpy().copy()
+        meta = {
+            "scene": self.scene.name,
+            "particles": self.n,
+            "t": self.t,
+            "step_count": self.step_count,
+            "capacity": self.capacity,
+            "external_work": self.external_work,
+            "die_points": [p.tolist() for p in self.die_points],
+        }
+        buf = _io.BytesIO()
+        np.savez(buf, meta=np.array(json.dumps(meta)), **arrays)
+        atomic_write_bytes(Path(path), buf.getvalue())
+
+    def restore(self, path: str | Path) -> None:
+        """Continue from a checkpoint of the same scene; InputError if it belongs to another one."""
+        path = Path(path)
+        if not path.is_file():
+            raise InputError(f"no checkpoint at '{path}': resume from the --out folder of an earlier run.")
+        with np.load(path) as data:
+            meta = json.loads(str(data["meta"]))
+            if meta["scene"] != self.scene.name or meta["particles"] != self.n:
+                raise InputError(
+                    f"checkpoint '{path}' is of scene '{meta['scene']}' with {meta['particles']} particles, not "
+                    f"'{self.scene.name}' with {self.n}: resume with the same scene and --dx."
+                )
+            self.state.load({k[6:]: data[k] for k in data.files if k.startswith("state_")})
+            for k, f in enumerate(self.die_force):
+                f.assign(data[f"die_force_{k}"])
+        self.t, self.step_count = float(meta["t"]), int(meta["step_count"])
+        self.external_work = float(meta["external_work"])
+        self.die_points = [np.array(p) for p in meta["die_points"]]
+        if meta["capacity"] != self.capacity:
+            self._alloc_neighbours(int(meta["capacity"]))
+        self.update_neighbours()  # neighbour count and lists of the restored reference
 
     # ------------------------------------------------------------------ diagnostics
     def energies(self) -> dict[str, float]:

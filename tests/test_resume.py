@@ -1,0 +1,56 @@
+"""A resumed run gives the same history as an uninterrupted one (bitwise, same device)."""
+
+import numpy as np
+import pytest
+
+import warp_sph as ws
+from warp_sph.dies import FlatDie
+from warp_sph.errors import InputError
+from warp_sph.io import read_history
+from warp_sph.runner import run_scene
+
+COLS = ["step", "time", "die_force", "external_work", "kinetic_energy", "plastic_work"]
+
+
+def make_sim(name="press"):
+    mat = ws.Material.copper()
+    body = ws.box((0, 0, 0), (4e-3, 4e-3, 4e-3), 1e-3, symmetry=[("x", 0.0), ("y", 0.0)], node_faces=[("z", 4e-3)])
+    top = FlatDie("top", point=(0, 0, 4.5e-3), normal=(0, 0, -1), velocity=(0, 0, -50.0), mu=0.1)
+    floor = FlatDie("floor", point=(0, 0, -1e-9), normal=(0, 0, 1), mu=0.1)
+    return ws.Simulation(ws.Scene(body, mat, dies=[top, floor], name=name))
+
+
+def row(s):
+    e = s.energies()
+    return {"step": s.step_count, "time": s.t, "die_force": s.die_reaction("top")[2], "external_work": s.external_work,
+            "kinetic_energy": e["kinetic"], "plastic_work": e["plastic"]}  # fmt: skip
+
+
+class Crash(Exception):
+    pass
+
+
+def test_resume_equals_uninterrupted(tmp_path):
+    end = 6e-6
+    full = tmp_path / "full"
+    run_scene(make_sim(), full, end, row, COLS, frames=3, history_every=5, quiet=True)
+    part = tmp_path / "part"
+
+    def crash(s, r):
+        if s.step_count >= 47:
+            raise Crash()
+
+    with pytest.raises(Crash):
+        run_scene(make_sim(), part, end, row, COLS, frames=3, history_every=5, quiet=True, on_record=crash,
+                  checkpoint_every=20)  # fmt: skip
+    run_scene(make_sim(), part, end, row, COLS, frames=3, history_every=5, quiet=True, resume=True)
+    a, b = read_history(full / "history.csv"), read_history(part / "history.csv")
+    for c in COLS:
+        np.testing.assert_array_equal(a[c], b[c], err_msg=c)
+    assert a["plastic_work"][-1] > 0 and a["external_work"][-1] > 0
+
+
+def test_resume_from_another_scene_is_refused(tmp_path):
+    run_scene(make_sim(), tmp_path, 1e-6, row, COLS, frames=0, quiet=True)
+    with pytest.raises(InputError, match="not 'other'"):
+        make_sim("other").restore(tmp_path / "checkpoint.npz")
