@@ -74,7 +74,12 @@ def parser():
         help="elastic constants: classic E = 206.9 GPa, nu = 0.29, or the paper's printed 117 GPa, 0.35",
     )
     p.add_argument("--stroke", type=float, default=STROKE, help="end displacement of the half bar [m]")
-    p.add_argument("--no-volume-dissipation", action="store_true", help="switch the D^j term off")
+    p.add_argument(
+        "--volume-dissipation",
+        action="store_true",
+        help="switch the D^j term on (off by default here: in this slow tension it lets det F drift from J "
+        "and the bar tears at 2.5-3 mm instead of necking; docs/VALIDATION.md)",
+    )
     p.add_argument(
         "--h-over-dx",
         type=float,
@@ -105,7 +110,7 @@ def build(args) -> tuple[ws.Simulation, float, callable]:
     comps = (True, True, True) if args.end_condition == "clamped" else (False, False, True)
     pulled = ws.PrescribedVelocity("end", end, lambda t: (0.0, 0.0, v_end(t)), components=comps)
     settings = ws.SolverSettings(
-        device=args.device, volume_dissipation=not args.no_volume_dissipation, h_over_dx=args.h_over_dx
+        device=args.device, volume_dissipation=args.volume_dissipation, h_over_dx=args.h_over_dx
     )
     sim = ws.Simulation(ws.Scene(body, mat, prescribed=[pulled], name="necking_bar"), settings)
 
