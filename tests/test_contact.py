@@ -77,3 +77,18 @@ def test_sticking_die_carries_the_contact_layer(copper):
     # the contact layers follow their dies (contact is lost only in the instants of elastic rebound)
     assert abs(ux[top_layer].mean() / die_ux - 1) < 0.1, f"top layer {ux[top_layer].mean() / die_ux:.3f} of the die"
     assert abs(ux[bottom_layer].mean() / die_ux) < 0.1, f"bottom layer {ux[bottom_layer].mean() / die_ux:.3f}"
+
+
+def test_a_very_fast_die_reduces_the_time_step_and_does_not_tunnel(copper):
+    body = ws.box((0, 0, 0), (4e-3, 4e-3, 4e-3), 1e-3)
+    speed = 2000.0  # [m/s]: at cfl = 1 a CFL step (dx / c_p) would carry the die 0.44 dx
+    top = FlatDie("hammer", point=(0, 0, 4e-3 + 1e-9), normal=(0, 0, -1), velocity=(0, 0, -speed), mu=0.0)
+    floor = FlatDie("floor", point=(0, 0, -1e-9), normal=(0, 0, 1), mu=0.0)
+    sim = ws.Simulation(ws.Scene(body, copper, dies=[top, floor]), ws.SolverSettings(cfl=1.0))
+    sim.step()
+    assert sim.info.dt * speed <= 0.25 * sim.dx * (1 + 1e-12), "the die moves at most dx/4 per step"
+    assert sim.info.dt < 1.0 * 1e-3 / copper.cp, "the die, not the CFL condition, set the step"
+    for _ in range(10):
+        sim.step()
+        z = sim.state.X.numpy()[:, 2]
+        assert z.max() <= sim.die_points[0][2] - 0.5 * sim.dx + 1e-12, "a particle is inside the hammer"

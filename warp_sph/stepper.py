@@ -344,6 +344,11 @@ class Simulation:
                 else self.settings.cfl * self.dx / self.material.cp
             )
             self.dt.fill_(dt)
+        # no die may move more than dx/4 in a step (it would tunnel through the contact gap of dx/2)
+        die_speed = max((float(np.linalg.norm(d.velocity_at(self.t))) for d in self.scene.dies), default=0.0)
+        if die_speed > 0 and dt * die_speed > 0.25 * self.dx:
+            dt = 0.25 * self.dx / die_speed
+            self.dt.fill_(dt)
         self.info = StepInfo(dt, max_count, self.capacity, int(self.n_regularised.numpy()[0]), regrowths)
 
     def _stress(self) -> None:
