@@ -1,5 +1,6 @@
 """warp-sph: Updated Lagrangian upwind SPH for metal forming, on NVIDIA Warp (CPU and GPU)."""
 
+from warp_sph import dies
 from warp_sph.errors import InputError, SimulationError
 from warp_sph.material import Material
 from warp_sph.particles import Body, SymmetryPlane, box, cylinder, from_surface
@@ -21,5 +22,6 @@ __all__ = [
     "SymmetryPlane",
     "box",
     "cylinder",
+    "dies",
     "from_surface",
 ]

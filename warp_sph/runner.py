@@ -54,6 +54,10 @@ def check_common(args: argparse.Namespace) -> None:
         raise InputError("--frames must be >= 0.")
     if args.resume and not (args.out / "checkpoint.npz").is_file():
         raise InputError(f"--resume: no checkpoint.npz in '{args.out}': give the --out folder of an earlier run.")
+    from warp_sph.stepper import resolve_device
+
+    resolve_device(args.device)  # before any work: the device exists
+    prepare_output_dir(args.out)  # and the output folder is writable
 
 
 class Progress:

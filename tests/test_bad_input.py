@@ -1,0 +1,52 @@
+"""Bad input: a message that names the problem and the fix, exit code 2, no traceback."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import warp_sph as ws
+
+SCENE = str(Path(__file__).resolve().parents[1] / "scenes" / "necking_bar.py")
+
+
+@pytest.mark.parametrize(
+    "args,message",
+    [
+        (["--device", "cuda:7"], "device 'cuda:7' is not available"),
+        (["--dx=-1e-3"], "must be a positive length"),
+        (["--dx", "5e-3"], "too coarse"),
+        (["--time-scale", "0"], "positive factor"),
+        (["--out", "/proc/forbidden"], "not writable"),
+        (["--resume"], "no checkpoint.npz"),
+    ],
+)
+def test_scene_refuses_bad_options(tmp_path, args, message):
+    argv = [sys.executable, SCENE, "--out", str(tmp_path / "run"), *args]
+    r = subprocess.run(argv, capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2, r.stderr
+    assert message in r.stderr, r.stderr
+    assert "Traceback" not in r.stderr
+
+
+@pytest.mark.parametrize(
+    "kwargs,message",
+    [
+        ({"E": -1.0}, "Young's modulus"),
+        ({"nu": 0.5}, "Poisson's ratio"),
+        ({"rho0": 0.0}, "density"),
+        ({"tau0": 400e6, "tinf": 300e6}, "saturation stress"),
+    ],
+)
+def test_material_constants_out_of_range(kwargs, message):
+    base = {"E": 117e9, "nu": 0.35, "rho0": 8930.0}
+    with pytest.raises(ws.InputError, match=message):
+        ws.Material(**{**base, **kwargs})
+
+
+def test_particles_inside_a_die_are_refused(copper):
+    body = ws.box((0, 0, 0), (4e-3, 4e-3, 4e-3), 1e-3)
+    die = ws.dies.FlatDie("top", point=(0, 0, 3e-3), normal=(0, 0, -1))
+    with pytest.raises(ws.InputError, match="start inside die 'top'"):
+        ws.Scene(body, copper, dies=[die])
