@@ -57,6 +57,16 @@ def resolve_device(name: str) -> str:
     return name
 
 
+def estimate_device_bytes(n: int, capacity: int, n_dies: int = 0) -> int:
+    """Device memory a run of n particles with neighbour capacity K needs [bytes].
+
+    Per particle: the ParticleState arrays (8 vec3, 9 mat33, 11 scalars in float64), one vec3 per
+    die, the neighbour list (K int32) and its count, plus output scratch.
+    """
+    per_particle = 8 * 24 + 9 * 72 + 11 * 8 + n_dies * 24 + 4 * capacity + 4 + 2 * 8
+    return n * per_particle + 1024 * (8 + 24 * 4 + 72)
+
+
 def material_params(material) -> constitutive.MaterialParams:
     """The kernel-side struct of a :class:`~warp_sph.material.Material`."""
     m = constitutive.MaterialParams()
@@ -125,6 +135,7 @@ class Simulation:
         # neighbours: capacity from the lattice count in the support sphere, grown on overflow
         r = self.support / body.dx
         self.capacity = self.settings.neighbour_capacity or int(math.ceil(1.3 * 4.0 / 3.0 * math.pi * r**3)) + 8
+        self._check_memory(len(scene.dies))
         self._alloc_neighbours(self.capacity)
         extent = body.positions.max(axis=0) - body.positions.min(axis=0)
         dim = self.settings.grid_dim or int(np.clip(np.ceil(extent.max() / self.support) + 4, 8, 128))
@@ -167,6 +178,20 @@ class Simulation:
         self.contact_gap = 0.5 * body.dx
 
     # ------------------------------------------------------------------ set-up
+    def _check_memory(self, n_dies: int) -> None:
+        """Refuse, before allocating, a run that cannot fit in the device's free memory."""
+        dev = wp.get_device(self.device)
+        if not dev.is_cuda:
+            return
+        need = estimate_device_bytes(self.n, self.capacity, n_dies)
+        free = dev.free_memory
+        if need > 0.9 * free:
+            fit = int(0.9 * free / (need / self.n))
+            raise InputError(
+                f"{self.n} particles need about {need / 2**30:.1f} GiB on {self.device}, {free / 2**30:.1f} GiB "
+                f"is free: about {fit} particles fit; use a larger dx (particle count ~ 1/dx^3)."
+            )
+
     def _phase(self, name: str) -> contextlib.AbstractContextManager:
         """Times a phase of the step (device-synchronised) when ``self.profile`` is a dict."""
         if self.profile is None:
