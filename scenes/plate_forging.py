@@ -3,7 +3,8 @@
 A disc of radius 80 mm and height 32 mm of the Table 2 copper, a quarter model (mirror planes
 x = 0 and y = 0) with the full height, on a fixed flat die; the upper die moves down at
 100 mm/s for a 20 mm stroke (0.2 s), reaching that speed smoothly over the first 2% of the
-stroke. Coulomb friction mu on both dies (default 0.1; 0 frictionless, inf sticking).
+stroke. Coulomb friction mu on both dies (default 0.1; 0 frictionless, inf sticking), or a
+Tresca friction factor m (``--friction-factor``).
 
 Time scaling: ``--time-scale S`` multiplies the die speed by S and divides the end time by S
 (the same stroke); inertia is negligible as long as kinetic/internal energy stays small, which
@@ -46,6 +47,12 @@ PAPER_TIMES = (0.05, 0.1, 0.15, 0.2)  # [s] the snapshots of Fig. 6
 def parser():
     p = common_parser(__doc__.split("\n\n")[0], dx=4e-3, end_time=STROKE / SPEED)
     p.add_argument("--mu", type=float, default=0.1, help="Coulomb friction coefficient on both dies (inf: sticking)")
+    p.add_argument(
+        "--friction-factor",
+        type=float,
+        default=0.0,
+        help="Tresca friction factor m in [0, 1] (shear m k, k = yield stress / sqrt 3); replaces --mu when > 0",
+    )
     p.add_argument("--stroke", type=float, default=STROKE, help="die stroke [m]")
     p.add_argument("--no-volume-dissipation", action="store_true", help="switch the D^j term off")
     return p
@@ -64,8 +71,9 @@ def build(args):
     # particle layers on both die faces (half volume), the dies dx/2 beyond them (METHOD.md §6 gap)
     body = ws.cylinder(R0, (0.0, H0), args.dx, sector="quarter", node_z=[0.0, H0])
     gap = 0.5 * args.dx
-    bottom = FlatDie("bottom", point=(0, 0, -gap), normal=(0, 0, 1), mu=args.mu)
-    top = FlatDie("top", point=(0, 0, H0 + gap), normal=(0, 0, -1), velocity=lambda t: (0, 0, -v_die(t)), mu=args.mu)
+    fric = {"mu": args.mu, "friction_factor": args.friction_factor}
+    bottom = FlatDie("bottom", point=(0, 0, -gap), normal=(0, 0, 1), **fric)
+    top = FlatDie("top", point=(0, 0, H0 + gap), normal=(0, 0, -1), velocity=lambda t: (0, 0, -v_die(t)), **fric)
     settings = ws.SolverSettings(device=args.device, volume_dissipation=not args.no_volume_dissipation)
     sim = ws.Simulation(ws.Scene(body, ws.Material.copper(), dies=[bottom, top], name="plate_forging"), settings)
 

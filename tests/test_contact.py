@@ -20,7 +20,9 @@ def contact_kernel(v, x, mu, die_velocity=(0.0, 0.0, 0.0), gap=0.5e-3):
     va, xa = wp.array(v, dtype=wp.vec3d), wp.array(x, dtype=wp.vec3d)
     force = wp.zeros(n, dtype=wp.vec3d)
     mass = wp.array(np.ones(n), dtype=wp.float64)
-    wp.launch(contact.plane_die_contact, dim=n, inputs=[die, gap, 1.0, mass], outputs=[va, xa, force])
+    die.friction_factor = 0.0
+    cap = wp.zeros(n, dtype=wp.float64)
+    wp.launch(contact.plane_die_contact, dim=n, inputs=[die, gap, 1.0, mass, cap], outputs=[va, xa, force])
     return va.numpy(), xa.numpy(), force.numpy()
 
 
@@ -92,3 +94,20 @@ def test_a_very_fast_die_reduces_the_time_step_and_does_not_tunnel(copper):
         sim.step()
         z = sim.state.X.numpy()[:, 2]
         assert z.max() <= sim.die_points[0][2] - 0.5 * sim.dx + 1e-12, "a particle is inside the hammer"
+
+
+def test_tresca_friction_caps_the_shear_at_m_k():
+    mat = ws.Material.copper()
+    body = ws.box((0, 0, 0), (4e-3, 4e-3, 4e-3), 1e-3)
+    m = 0.4
+    die = FlatDie("floor", point=(0, 0, 0), normal=(0, 0, 1), friction_factor=m)  # in contact from the start
+    v0 = np.tile([50.0, 0.0, -1.0], (body.count, 1))  # fast sliding: the Tresca limit governs
+    sim = ws.Simulation(ws.Scene(body, mat, initial_velocity=v0, dies=[die]))
+    sim.step()
+    f = sim.die_reaction("floor")
+    bottom = sim.scene.body.positions[:, 2] < 1e-3
+    area = np.sum(sim.state.V0.numpy()[bottom] ** (2 / 3))
+    tau = m * mat.tau0 / np.sqrt(3)
+    assert abs(np.hypot(f[0], f[1]) / (tau * area) - 1) < 1e-6, "shear force = m k A while sliding"
+    with pytest.raises(ws.InputError, match="friction factor"):
+        FlatDie("bad", point=(0, 0, 0), normal=(0, 0, 1), friction_factor=1.5)

@@ -21,6 +21,8 @@ class FlatDie:
         normal: Unit normal of the face, pointing from the die into the workpiece.
         velocity: Die velocity [m/s]: 3 numbers, or a function of time t [s] returning 3 numbers.
         mu: Coulomb friction coefficient [-]; 0 frictionless, ``math.inf`` sticking.
+        friction_factor: Tresca friction factor m in [0, 1]: shear stress m k at the die with
+            k = sigma_y / sqrt(3) of the particle's current yield stress; 0 (default) uses Coulomb.
     """
 
     name: str
@@ -28,8 +30,13 @@ class FlatDie:
     normal: Sequence[float]
     velocity: Sequence[float] | Callable[[float], Sequence[float]] = (0.0, 0.0, 0.0)
     mu: float = 0.0
+    friction_factor: float = 0.0
 
     def __post_init__(self) -> None:
+        if not (0.0 <= self.friction_factor <= 1.0):
+            raise InputError(
+                f"die '{self.name}': Tresca friction factor m = {self.friction_factor} must lie in [0, 1]."
+            )
         n = np.asarray(self.normal, dtype=float)
         if n.shape != (3,) or not np.linalg.norm(n) > 0:
             raise InputError(f"die '{self.name}': normal must be 3 numbers, not all zero.")

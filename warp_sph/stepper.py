@@ -176,6 +176,7 @@ class Simulation:
         self.die_points = [np.array(dd.point, dtype=float) for dd in scene.dies]
         self.die_force = [wp.zeros(self.n, dtype=wp.vec3d, device=d) for _ in scene.dies]
         self.contact_gap = 0.5 * body.dx
+        self._tresca_cap = wp.zeros(self.n, dtype=wp.float64, device=d)
 
     # ------------------------------------------------------------------ set-up
     def _check_memory(self, n_dies: int) -> None:
@@ -311,7 +312,7 @@ class Simulation:
                 with phase("contact"):
                     for k, die in enumerate(self.scene.dies):  # die positions by the same RK stage
                         die_stage[k] = A * die_n[k] + B * (die_stage[k] + dt * die.velocity_at(self.t + t_eval * dt))
-                    self._contact(die_stage, self.t + t_out * dt, W / (B * dt))  # §6 rigid dies
+                    self._contact(die_stage, self.t + t_out * dt, W / (B * dt), B * dt)  # §6 rigid dies
         with phase("commit"):
             self._commit()  # F, H, J, history, V, X
         self.die_points = die_stage
@@ -450,7 +451,7 @@ class Simulation:
             device=self.device,
         )
 
-    def _contact(self, die_points: list[np.ndarray], t: float, weight_over_bdt: float) -> None:
+    def _contact(self, die_points: list[np.ndarray], t: float, weight_over_bdt: float, bdt: float) -> None:
         s = self.state
         for k, die in enumerate(self.scene.dies):
             pd = contact.PlaneDie()
@@ -458,10 +459,19 @@ class Simulation:
             pd.normal = wp.vec3d(*die.normal)
             pd.velocity = wp.vec3d(*die.velocity_at(t))
             pd.mu = die.mu if math.isfinite(die.mu) else 1.0e300
+            pd.friction_factor = die.friction_factor
+            if die.friction_factor > 0:
+                wp.launch(
+                    contact.tresca_capacity,
+                    dim=self.n,
+                    inputs=[die.friction_factor, bdt, self.params, s.mass, s.V, s.e_p],
+                    outputs=[self._tresca_cap],
+                    device=self.device,
+                )
             wp.launch(
                 contact.plane_die_contact,
                 dim=self.n,
-                inputs=[pd, self.contact_gap, weight_over_bdt, s.mass],
+                inputs=[pd, self.contact_gap, weight_over_bdt, s.mass, self._tresca_cap],
                 outputs=[s.v, s.x, self.die_force[k]],
                 device=self.device,
             )
