@@ -121,6 +121,7 @@ def material_point_update(
 @wp.kernel
 def piola_stress(
     f: wp.array(dtype=wp.mat33d),
+    f_n: wp.array(dtype=wp.mat33d),
     j: wp.array(dtype=wp.float64),
     J_n: wp.array(dtype=wp.float64),
     bbar_n: wp.array(dtype=wp.mat33d),
@@ -129,10 +130,13 @@ def piola_stress(
     P: wp.array(dtype=wp.mat33d),
     p: wp.array(dtype=wp.float64),
 ):
-    """Stage stress: first Piola P = (tau / J_n) f^-T w.r.t. the step's reference [Pa], and p [Pa]."""
+    """Stage stress: first Piola P = (tau / J_n) f^-T w.r.t. the reference [Pa], and p [Pa].
+
+    The trial state comes from the history at t_n and the increment f f_n^-1 over the step.
+    """
     a = wp.tid()
     fa = f[a]
     J = j[a] * J_n[a]
-    tau, bbar, e = kirchhoff_update(fa, J, bbar_n[a], e_n[a], m)
+    tau, bbar, e = kirchhoff_update(fa * wp.inverse(f_n[a]), J, bbar_n[a], e_n[a], m)
     P[a] = (tau / J_n[a]) * wp.transpose(wp.inverse(fa))
     p[a] = volumetric_pressure(J, m)

@@ -66,3 +66,21 @@ def correction_matrix(
         wp.atomic_add(n_regularised, 0, 1)
     L[a] = inv
     cond[a] = c
+
+
+@wp.kernel
+def pair_min_distance(
+    x: wp.array(dtype=wp.vec3d),
+    neighbours: wp.array2d(dtype=wp.int32),
+    count: wp.array(dtype=wp.int32),
+    planes: MirrorPlanes,
+    min_distance: wp.array(dtype=wp.float64),
+):
+    """min_b |x_a - x_b| over the (fixed) neighbour list in the current configuration [m] (CFL)."""
+    a = wp.tid()
+    xa = x[a]
+    dmin = wp.float64(1.0e30)
+    for k in range(count[a]):
+        e = neighbours[a, k]
+        dmin = wp.min(dmin, wp.length(xa - image_point(image_signs(e), x[neighbour_index(e)], planes)))
+    min_distance[a] = dmin

@@ -14,13 +14,17 @@ def check_health(
     v: wp.array(dtype=wp.vec3d),
     F: wp.array(dtype=wp.mat33d),
     J: wp.array(dtype=wp.float64),
+    f_n: wp.array(dtype=wp.mat33d),
+    j_n: wp.array(dtype=wp.float64),
     first_bad: wp.array(dtype=wp.int32),
 ):
-    """first_bad[0] = lowest index with NaN/Inf in x, v, F, J, or J <= 0, or det F <= 0."""
+    """first_bad[0] = lowest index with NaN/Inf in x, v, F, J, or J <= 0, or det F <= 0 (at t_n)."""
     a = wp.tid()
-    ok = wp.isfinite(x[a]) and wp.isfinite(v[a]) and wp.isfinite(F[a]) and wp.isfinite(J[a])
+    Fa = f_n[a] * F[a]
+    Ja = j_n[a] * J[a]
+    ok = wp.isfinite(x[a]) and wp.isfinite(v[a]) and wp.isfinite(Fa) and wp.isfinite(Ja)
     if ok:
-        ok = J[a] > wp.float64(0.0) and wp.determinant(F[a]) > wp.float64(0.0)
+        ok = Ja > wp.float64(0.0) and wp.determinant(Fa) > wp.float64(0.0)
     if not ok:
         wp.atomic_min(first_bad, 0, a)
 
@@ -32,26 +36,28 @@ def particle_energies(
     V0: wp.array(dtype=wp.float64),
     v: wp.array(dtype=wp.vec3d),
     J: wp.array(dtype=wp.float64),
+    j_n: wp.array(dtype=wp.float64),
     bbar_e: wp.array(dtype=wp.mat33d),
     kinetic: wp.array(dtype=wp.float64),
     stored: wp.array(dtype=wp.float64),
 ):
-    """Kinetic 1/2 m |v|^2 and stored elastic V0 W(J, bbar_e) energies [J]."""
+    """Kinetic 1/2 m |v|^2 and stored elastic V0 W(J, bbar_e) energies [J] at t_n."""
     a = wp.tid()
     kinetic[a] = wp.float64(0.5) * mass[a] * wp.dot(v[a], v[a])
-    stored[a] = V0[a] * stored_energy_density(J[a], bbar_e[a], m)
+    stored[a] = V0[a] * stored_energy_density(j_n[a] * J[a], bbar_e[a], m)
 
 
 @wp.kernel
 def output_fields(
     m: MaterialParams,
     J: wp.array(dtype=wp.float64),
+    j_n: wp.array(dtype=wp.float64),
     bbar_e: wp.array(dtype=wp.mat33d),
     pressure: wp.array(dtype=wp.float64),
     von_mises: wp.array(dtype=wp.float64),
 ):
-    """Pressure -tr(sigma)/3 [Pa] (positive in compression) and von Mises stress [Pa]."""
+    """Pressure -tr(sigma)/3 [Pa] (positive in compression) and von Mises stress [Pa] at t_n."""
     a = wp.tid()
-    Ja = J[a]
+    Ja = j_n[a] * J[a]
     pressure[a] = -volumetric_pressure(Ja, m)
     von_mises[a] = wp.sqrt(wp.float64(1.5)) * frobenius(m.G * deviator(bbar_e[a])) / Ja

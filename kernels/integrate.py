@@ -68,7 +68,10 @@ def rk_stage_update(
     dt: wp.array(dtype=wp.float64),
     mass: wp.array(dtype=wp.float64),
     v_n: wp.array(dtype=wp.vec3d),
-    X: wp.array(dtype=wp.vec3d),
+    x_n: wp.array(dtype=wp.vec3d),
+    f_n: wp.array(dtype=wp.mat33d),
+    h_n: wp.array(dtype=wp.mat33d),
+    j_n: wp.array(dtype=wp.float64),
     force: wp.array(dtype=wp.vec3d),
     grad_v: wp.array(dtype=wp.mat33d),
     dh_dt: wp.array(dtype=wp.mat33d),
@@ -86,12 +89,11 @@ def rk_stage_update(
     A = coef.A
     B = coef.B
     step = dt[0]
-    eye = identity3()
     v_free = A * v_n[a] + B * (v[a] + step * force[a] / mass[a])
-    x_free = A * X[a] + B * (x[a] + step * v[a])
-    f[a] = A * eye + B * (f[a] + step * grad_v[a])
-    h[a] = A * eye + B * (h[a] + step * dh_dt[a])
-    j[a] = A + B * (j[a] + step * dj_dt[a])
+    x_free = A * x_n[a] + B * (x[a] + step * v[a])
+    f[a] = A * f_n[a] + B * (f[a] + step * grad_v[a])
+    h[a] = A * h_n[a] + B * (h[a] + step * dh_dt[a])
+    j[a] = A * j_n[a] + B * (j[a] + step * dj_dt[a])
     v_new, x_new = enforce_constraints(a, v_free, x_free, constraints)
     v[a] = v_new
     x[a] = x_new
@@ -107,37 +109,63 @@ def commit_step(
     f: wp.array(dtype=wp.mat33d),
     h: wp.array(dtype=wp.mat33d),
     j: wp.array(dtype=wp.float64),
-    X: wp.array(dtype=wp.vec3d),
+    x_n: wp.array(dtype=wp.vec3d),
     v_n: wp.array(dtype=wp.vec3d),
-    F: wp.array(dtype=wp.mat33d),
-    H: wp.array(dtype=wp.mat33d),
-    J: wp.array(dtype=wp.float64),
-    V: wp.array(dtype=wp.float64),
+    f_n: wp.array(dtype=wp.mat33d),
+    h_n: wp.array(dtype=wp.mat33d),
+    j_n: wp.array(dtype=wp.float64),
     bbar_e: wp.array(dtype=wp.mat33d),
     e_p: wp.array(dtype=wp.float64),
     plastic_work: wp.array(dtype=wp.float64),
 ):
-    """End of step: F = f F_n, H = h H_n, J = j J_n (P-10), history from u^{n+1}, V = J V0,
-    the new reference X = x, and f = h = I, j = 1 for the next step.
+    """End of step: history from u^{n+1} (increment f f_n^-1, METHOD.md §5), and u^{n+1} becomes u^n.
 
     The plastic work V0 int tau : d^p = V0 int k(e) de [J] grows by the trapezoidal rule.
     """
     a = wp.tid()
     fa = f[a]
-    s, bbar, e = radial_return(trial_isochoric_left_cauchy_green(fa, bbar_e[a]), e_p[a], m)  # §5 at u^{n+1}
+    s, bbar, e = radial_return(trial_isochoric_left_cauchy_green(fa * wp.inverse(f_n[a]), bbar_e[a]), e_p[a], m)
     e_n = e_p[a]
     if e > e_n:
         k_mid = wp.float64(0.5) * (yield_stress(e_n, m) + yield_stress(e, m))
         plastic_work[a] = plastic_work[a] + V0[a] * k_mid * (e - e_n)
     bbar_e[a] = bbar
     e_p[a] = e
-    F[a] = fa * F[a]
-    H[a] = h[a] * H[a]
-    Jn = j[a] * J[a]
+    x_n[a] = x[a]
+    v_n[a] = v[a]
+    f_n[a] = fa
+    h_n[a] = h[a]
+    j_n[a] = j[a]
+
+
+@wp.kernel
+def update_reference(
+    V0: wp.array(dtype=wp.float64),
+    X: wp.array(dtype=wp.vec3d),
+    x_n: wp.array(dtype=wp.vec3d),
+    F: wp.array(dtype=wp.mat33d),
+    H: wp.array(dtype=wp.mat33d),
+    J: wp.array(dtype=wp.float64),
+    V: wp.array(dtype=wp.float64),
+    f: wp.array(dtype=wp.mat33d),
+    h: wp.array(dtype=wp.mat33d),
+    j: wp.array(dtype=wp.float64),
+    f_n: wp.array(dtype=wp.mat33d),
+    h_n: wp.array(dtype=wp.mat33d),
+    j_n: wp.array(dtype=wp.float64),
+):
+    """New reference = the configuration at t_n: F = f F, H = h H, J = j J (P-10), V = J V0, X = x_n,
+    and the incremental maps back to f = h = I, j = 1."""
+    a = wp.tid()
+    F[a] = f_n[a] * F[a]
+    H[a] = h_n[a] * H[a]
+    Jn = j_n[a] * J[a]
     J[a] = Jn
     V[a] = Jn * V0[a]
-    X[a] = x[a]
-    v_n[a] = v[a]
+    X[a] = x_n[a]
     f[a] = identity3()
     h[a] = identity3()
     j[a] = wp.float64(1.0)
+    f_n[a] = identity3()
+    h_n[a] = identity3()
+    j_n[a] = wp.float64(1.0)

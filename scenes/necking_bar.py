@@ -118,9 +118,8 @@ def build(args) -> tuple[ws.Simulation, float, callable]:
     layer = z0 < z0.min() + 1e-6 * args.dx  # the particle layer next to the mid-plane
 
     def row(s: ws.Simulation) -> dict[str, float]:
-        st = s.state
-        z = st.X.numpy()[layer, 2]
-        area = float(np.sum(st.V.numpy()[layer])) / (2.0 * float(np.mean(z)))  # quarter section [m^2]
+        z = s.positions()[layer, 2]
+        area = float(np.sum(s.volumes()[layer])) / (2.0 * float(np.mean(z)))  # quarter section [m^2]
         e = s.energies()
         return {
             "step": s.step_count,
@@ -142,8 +141,8 @@ def radius_profile(sim: ws.Simulation) -> tuple[np.ndarray, np.ndarray]:
     """Current mean height [m] and equivalent radius sqrt(4 A / pi) [m] of each particle layer of
     the gauge length, A the layer's volume over its current thickness."""
     ids = sim.layer_ids
-    z = sim.state.X.numpy()[:, 2]
-    V = sim.state.V.numpy()
+    z = sim.positions()[:, 2]
+    V = sim.volumes()
     n = ids.max() + 1
     zm = np.array([z[ids == k].mean() for k in range(n)])
     vol = np.array([V[ids == k].sum() for k in range(n)])

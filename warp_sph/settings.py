@@ -26,6 +26,10 @@ class SolverSettings:
         dt_max: Upper bound on the time step [s].
         health_check_interval: Check for NaN, J <= 0, det F <= 0 every this many steps.
         grid_dim: Hash-grid cells per axis; 0 picks one from the body size.
+        reference_interval: Steps between updates of the reference configuration (neighbours,
+            L_a, F = f F_n): 1 is the paper's updated Lagrangian scheme; N > 1 keeps a
+            total-Lagrangian reference for N steps (kernel gradients that do not see the
+            stretch: no tensile instability in between).
     """
 
     device: str = "cpu"
@@ -40,6 +44,7 @@ class SolverSettings:
     dt_max: float = math.inf
     health_check_interval: int = 1
     grid_dim: int = 0
+    reference_interval: int = 1
 
     def __post_init__(self) -> None:
         if not (0.5 <= self.h_over_dx <= 4.0):
@@ -50,6 +55,8 @@ class SolverSettings:
             raise InputError(f"reconstruction '{self.reconstruction}' unknown: use 'linear' or 'constant'.")
         if self.neighbour_capacity < 0:
             raise InputError("neighbour_capacity must be >= 0 (0 picks one from h/dx).")
+        if self.reference_interval < 1:
+            raise InputError("reference_interval must be >= 1 step (1: update every step, as in the paper).")
         if self.health_check_interval < 1:
             raise InputError("health_check_interval must be >= 1 step.")
         if not self.dt_max > 0:

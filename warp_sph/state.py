@@ -16,7 +16,9 @@ class ParticleState:
     deformation gradient, area map, volume map [-], ``V`` volume J V0 [m^3], ``bbar_e``
     isochoric elastic left Cauchy--Green tensor and ``e_p`` equivalent plastic strain (history),
     ``plastic_work`` the plastic work done on the particle so far [J].
-    Stage values: ``x`` [m], ``v`` [m/s], incremental maps ``f``, ``h``, ``j`` [-].
+    Stage values: ``x`` [m], ``v`` [m/s], incremental maps ``f``, ``h``, ``j`` [-] from the
+    reference configuration ``X``; ``x_n``, ``f_n``, ``h_n``, ``j_n`` their values at t_n (the
+    reference is the configuration at t_n when it is updated every step, as in the paper).
     Constant: ``mass`` [kg], ``V0`` [m^3].
     Scratch of a stage: ``L`` correction matrix, ``P`` first Piola stress [Pa], ``p`` pressure
     [Pa], ``grad_v`` [1/s], ``grad_p`` [Pa/m], ``force`` [N], ``upwind_force`` [N],
@@ -25,6 +27,7 @@ class ParticleState:
     """
 
     X: wp.array
+    x_n: wp.array
     x: wp.array
     v_n: wp.array
     v: wp.array
@@ -37,6 +40,9 @@ class ParticleState:
     f: wp.array
     h: wp.array
     j: wp.array
+    f_n: wp.array
+    h_n: wp.array
+    j_n: wp.array
     bbar_e: wp.array
     e_p: wp.array
     plastic_work: wp.array
@@ -72,9 +78,10 @@ class ParticleState:
 
         zeros3 = np.zeros((n, 3))
         return cls(
-            X=vec(positions), x=vec(positions), v_n=vec(velocity), v=vec(velocity),
+            X=vec(positions), x_n=vec(positions), x=vec(positions), v_n=vec(velocity), v=vec(velocity),
             F=mat(eye), H=mat(eye), J=sca(np.ones(n)), V=sca(volumes), V0=sca(volumes),
             mass=sca(rho0 * volumes), f=mat(eye), h=mat(eye), j=sca(np.ones(n)),
+            f_n=mat(eye), h_n=mat(eye), j_n=sca(np.ones(n)),
             bbar_e=mat(eye), e_p=sca(np.zeros(n)), plastic_work=sca(np.zeros(n)),
             L=mat(eye), cond=sca(np.ones(n)), min_distance=sca(np.zeros(n)),
             P=mat(np.zeros((n, 3, 3))), p=sca(np.zeros(n)), grad_v=mat(np.zeros((n, 3, 3))),

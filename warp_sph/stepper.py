@@ -170,6 +170,7 @@ class Simulation:
         self.stab.linear = 1.0 if self.settings.reconstruction == "linear" else 0.0
         self._build_constraints()
         self.profile: dict[str, float] | None = None
+        self._reference_fresh = True
         # dies: positions integrated on the host with the particles' RK combination
         self.external_work = 0.0  # work done on the body by the dies [J] (modelled part)
         self._partial_vec = wp.zeros(self.n_chunks, dtype=wp.vec3d, device=d)
@@ -288,7 +289,11 @@ class Simulation:
         """Advance one time step (METHOD.md §4)."""
         phase = self._phase
         with phase("neighbours"):
-            self.update_neighbours()  # §1: reference configuration of this step
+            if self._reference_fresh:
+                self.update_neighbours()  # §1: the reference configuration is the one at t_n
+                self._reference_fresh = False
+            else:
+                self._current_time_step()  # reference kept (reference_interval > 1)
         self.state.reaction.zero_()
         for f in self.die_force:
             f.zero_()
@@ -314,7 +319,10 @@ class Simulation:
                         die_stage[k] = A * die_n[k] + B * (die_stage[k] + dt * die.velocity_at(self.t + t_eval * dt))
                     self._contact(die_stage, self.t + t_out * dt, W / (B * dt), B * dt)  # §6 rigid dies
         with phase("commit"):
-            self._commit()  # F, H, J, history, V, X
+            self._commit()  # history from u^{n+1}; u^{n+1} becomes u^n
+            if (self.step_count + 1) % self.settings.reference_interval == 0:
+                self._update_reference()  # F, H, J, V, X of the new reference; f = h = I, j = 1
+                self._reference_fresh = True
         self.die_points = die_stage
         for k, die in enumerate(self.scene.dies):  # W += -F_on_die . v_die(t + dt/2) dt
             self.external_work -= dt * float(
@@ -326,7 +334,7 @@ class Simulation:
             self.check_health()
 
     def update_neighbours(self) -> None:
-        """Neighbour lists, correction matrices L_a and the time step of the current reference X."""
+        """Neighbour lists, correction matrices L_a and the time step of the reference X."""
         s, d = self.state, self.device
         self.grid.build(s.X, self.support)
         regrowths = 0
@@ -382,7 +390,7 @@ class Simulation:
         wp.launch(
             constitutive.piola_stress,
             dim=self.n,
-            inputs=[s.f, s.j, s.J, s.bbar_e, s.e_p, self.params],
+            inputs=[s.f, s.f_n, s.j, s.J, s.bbar_e, s.e_p, self.params],
             outputs=[s.P, s.p],
             device=self.device,
         )
@@ -446,7 +454,21 @@ class Simulation:
         wp.launch(
             integrate.rk_stage_update,
             dim=self.n,
-            inputs=[coef, self.dt, s.mass, s.v_n, s.X, s.force, s.grad_v, s.dh_dt, s.dj_dt, self.constraints],
+            inputs=[
+                coef,
+                self.dt,
+                s.mass,
+                s.v_n,
+                s.x_n,
+                s.f_n,
+                s.h_n,
+                s.j_n,
+                s.force,
+                s.grad_v,
+                s.dh_dt,
+                s.dj_dt,
+                self.constraints,
+            ],
             outputs=[s.v, s.x, s.f, s.h, s.j, s.reaction],
             device=self.device,
         )
@@ -496,9 +518,31 @@ class Simulation:
             integrate.commit_step,
             dim=self.n,
             inputs=[self.params, s.V0, s.x, s.v, s.f, s.h, s.j],
-            outputs=[s.X, s.v_n, s.F, s.H, s.J, s.V, s.bbar_e, s.e_p, s.plastic_work],
+            outputs=[s.x_n, s.v_n, s.f_n, s.h_n, s.j_n, s.bbar_e, s.e_p, s.plastic_work],
             device=self.device,
         )
+
+    def _update_reference(self) -> None:
+        s = self.state
+        wp.launch(
+            integrate.update_reference,
+            dim=self.n,
+            inputs=[s.V0],
+            outputs=[s.X, s.x_n, s.F, s.H, s.J, s.V, s.f, s.h, s.j, s.f_n, s.h_n, s.j_n],
+            device=self.device,
+        )
+
+    def _current_time_step(self) -> None:
+        """dt of P-30 from the current positions over the fixed neighbour list (between reference updates)."""
+        s, d = self.state, self.device
+        wp.launch(
+            correction.pair_min_distance,
+            dim=self.n,
+            inputs=[s.x_n, self.neighbours, self.count, self.mirror_planes],
+            outputs=[s.min_distance],
+            device=d,
+        )
+        self._cfl_time_step(self.info.max_neighbours, self.info.regrowths)
 
     # ------------------------------------------------------------------ driving
     def run(
@@ -528,14 +572,14 @@ class Simulation:
         wp.launch(
             diagnostics.check_health,
             dim=self.n,
-            inputs=[s.X, s.v_n, s.F, s.J],
+            inputs=[s.x_n, s.v_n, s.F, s.J, s.f_n, s.j_n],
             outputs=[self.first_bad],
             device=self.device,
         )
         bad = int(self.first_bad.numpy()[0])
         if bad < self.n:
-            pos = s.X.numpy()[bad]
-            J = float(s.J.numpy()[bad])
+            pos = s.x_n.numpy()[bad]
+            J = float(s.J.numpy()[bad] * s.j_n.numpy()[bad])
             raise SimulationError(
                 f"unstable at step {self.step_count}, t = {self.t:.6e} s: particle {bad} at "
                 f"({pos[0]:.4e}, {pos[1]:.4e}, {pos[2]:.4e}) m has J = {J:.4e} or a non-finite state. "
@@ -561,6 +605,7 @@ class Simulation:
             "capacity": self.capacity,
             "external_work": self.external_work,
             "die_points": [p.tolist() for p in self.die_points],
+            "reference_fresh": self._reference_fresh,
         }
         buf = _io.BytesIO()
         np.savez(buf, meta=np.array(json.dumps(meta)), **arrays)
@@ -586,7 +631,8 @@ class Simulation:
         self.die_points = [np.array(p) for p in meta["die_points"]]
         if meta["capacity"] != self.capacity:
             self._alloc_neighbours(int(meta["capacity"]))
-        self.update_neighbours()  # neighbour count and lists of the restored reference
+        self.update_neighbours()  # neighbour lists and L of the restored reference
+        self._reference_fresh = bool(meta.get("reference_fresh", True))
 
     # ------------------------------------------------------------------ diagnostics
     def energies(self) -> dict[str, float]:
@@ -597,7 +643,7 @@ class Simulation:
         wp.launch(
             diagnostics.particle_energies,
             dim=self.n,
-            inputs=[self.params, s.mass, s.V0, s.v_n, s.J, s.bbar_e],
+            inputs=[self.params, s.mass, s.V0, s.v_n, s.J, s.j_n, s.bbar_e],
             outputs=[ke, se],
             device=d,
         )
@@ -613,7 +659,7 @@ class Simulation:
 
     def angular_momentum(self, origin: np.ndarray | None = None) -> np.ndarray:
         """Total angular momentum about ``origin`` (default the centroid) [kg m^2/s]."""
-        m, x, v = self.state.mass.numpy(), self.state.X.numpy(), self.state.v_n.numpy()
+        m, x, v = self.state.mass.numpy(), self.state.x_n.numpy(), self.state.v_n.numpy()
         o = np.sum(m[:, None] * x, axis=0) / m.sum() if origin is None else np.asarray(origin)
         return np.sum(m[:, None] * np.cross(x - o, v), axis=0)
 
@@ -623,15 +669,28 @@ class Simulation:
             raise InputError(f"no prescribed-velocity set '{name}': the sets are {list(self.group_masks)}.")
         return np.sum(self.state.reaction.numpy()[self.group_masks[name]], axis=0)
 
+    def positions(self) -> np.ndarray:
+        """Particle positions at t_n [m] (copy)."""
+        return self.state.x_n.numpy().copy()
+
+    def volumes(self) -> np.ndarray:
+        """Particle volumes at t_n, J V0 [m^3]."""
+        s = self.state
+        return s.V0.numpy() * s.J.numpy() * s.j_n.numpy()
+
     def fields(self) -> dict[str, np.ndarray]:
         """Host copies of the output fields at t_n (SI units; pressure positive in compression)."""
         s, d = self.state, self.device
         pr = wp.zeros(self.n, dtype=wp.float64, device=d)
         vm = wp.zeros(self.n, dtype=wp.float64, device=d)
         wp.launch(
-            diagnostics.output_fields, dim=self.n, inputs=[self.params, s.J, s.bbar_e], outputs=[pr, vm], device=d
+            diagnostics.output_fields,
+            dim=self.n,
+            inputs=[self.params, s.J, s.j_n, s.bbar_e],
+            outputs=[pr, vm],
+            device=d,
         )
-        x = s.X.numpy().copy()
+        x = s.x_n.numpy().copy()
         return {
             "position": x,
             "displacement": x - self.scene.body.positions,
@@ -639,6 +698,6 @@ class Simulation:
             "pressure": pr.numpy().copy(),
             "von_mises": vm.numpy().copy(),
             "peeq": s.e_p.numpy().copy(),
-            "J": s.J.numpy().copy(),
+            "J": s.J.numpy() * s.j_n.numpy(),
             "neighbours": self.count.numpy().copy(),
         }
