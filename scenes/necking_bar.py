@@ -81,6 +81,12 @@ def parser():
         "and the bar tears at 2.5-3 mm instead of necking; docs/VALIDATION.md)",
     )
     p.add_argument(
+        "--reference-interval",
+        type=int,
+        default=1,
+        help="steps between reference updates (1: updated Lagrangian every step, as in the paper)",
+    )
+    p.add_argument(
         "--h-over-dx",
         type=float,
         default=2.0,
@@ -110,7 +116,10 @@ def build(args) -> tuple[ws.Simulation, float, callable]:
     comps = (True, True, True) if args.end_condition == "clamped" else (False, False, True)
     pulled = ws.PrescribedVelocity("end", end, lambda t: (0.0, 0.0, v_end(t)), components=comps)
     settings = ws.SolverSettings(
-        device=args.device, volume_dissipation=args.volume_dissipation, h_over_dx=args.h_over_dx
+        device=args.device,
+        volume_dissipation=args.volume_dissipation,
+        h_over_dx=args.h_over_dx,
+        reference_interval=args.reference_interval,
     )
     sim = ws.Simulation(ws.Scene(body, mat, prescribed=[pulled], name="necking_bar"), settings)
 

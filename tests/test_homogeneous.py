@@ -1,6 +1,7 @@
 """METHOD.md §8.3: a homogeneous stretch keeps f, j and stress uniform; f(P-19) = kinematic f; h = cof f."""
 
 import numpy as np
+import pytest
 
 import warp_sph as ws
 
@@ -40,3 +41,20 @@ def test_homogeneous_stretch_patch(copper):
     dtG = sim.info.dt * np.abs(D).max()
     assert np.abs(h - cof(f)).max() < max(1e-13, dtG**2)
     assert np.abs(s.H.numpy() - cof(F)).max() < 1e-10
+
+
+@pytest.mark.parametrize("interval", [7, 1000])
+def test_patch_with_a_kept_reference(copper, interval):
+    """A reference kept over several steps (total-Lagrangian windows) gives the same exact kinematics."""
+    body = ws.box((0, 0, 0), (6e-3, 6e-3, 6e-3), 1e-3)
+    D = np.array([[200.0, 30.0, 0.0], [-10.0, -80.0, 40.0], [0.0, 20.0, -60.0]])
+    v_field = body.positions @ D.T
+    scene = ws.Scene(body, copper, prescribed=[ws.PrescribedVelocity("all", np.ones(body.count, bool), v_field)])
+    sim = ws.Simulation(scene, ws.SolverSettings(reference_interval=interval))
+    sim.run(steps=30)
+    F_exact = np.eye(3) + sim.t * D
+    F_now = np.einsum("aij,ajk->aik", sim.state.f_n.numpy(), sim.state.F.numpy())
+    assert np.abs(F_now - F_exact).max() < 1e-12
+    assert np.abs(sim.positions() - body.positions @ F_exact.T).max() < 1e-15
+    J_now = sim.state.J.numpy() * sim.state.j_n.numpy()
+    assert np.ptp(J_now) < 1e-12 and abs(J_now[0] - np.linalg.det(F_exact)) < 1e-9

@@ -360,6 +360,12 @@ class Simulation:
             outputs=[s.L, s.cond, s.min_distance, self.n_regularised],
             device=d,
         )
+        self._regularised = int(self.n_regularised.numpy()[0])
+        self._cfl_time_step(max_count, regrowths)
+
+    def _cfl_time_step(self, max_count: int, regrowths: int) -> None:
+        """dt = alpha min |x_a - x_b| / c_p (P-30) from s.min_distance, capped by dt_max and the die speeds."""
+        s, d = self.state, self.device
         wp.launch(
             reduce.chunk_min, dim=self.n_chunks, inputs=[s.min_distance, self.n, self.chunk, self.partial_min], device=d
         )
@@ -383,7 +389,7 @@ class Simulation:
         if die_speed > 0 and dt * die_speed > 0.25 * self.dx:
             dt = 0.25 * self.dx / die_speed
             self.dt.fill_(dt)
-        self.info = StepInfo(dt, max_count, self.capacity, int(self.n_regularised.numpy()[0]), regrowths)
+        self.info = StepInfo(dt, max_count, self.capacity, self._regularised, regrowths)
 
     def _stress(self) -> None:
         s = self.state
