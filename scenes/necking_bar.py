@@ -8,6 +8,11 @@ z = L/2 and three layers beyond it move with the prescribed velocity, so that th
 the gauge length next to the end have full kernel support (a driven layer on its own leaves
 them one-sided and the bar then necks at the end instead of the middle).
 
+Defaults chosen from measurements (docs/VALIDATION.md §3): the reference configuration is kept
+from the start (``--reference-interval 0``, total Lagrangian) because with the paper's update
+every step the bar tears apart between particle layers (the tensile instability of Eulerian
+kernels) instead of necking; D^j is off because in this slow loading it lets det F drift from J.
+
 Time scaling: the nominal process pulls the end at 1 m/s (7 mm in 7 ms, the speed reached
 smoothly over the first 10% of the stroke). ``--time-scale S`` multiplies the speed by S and
 divides the end time by S; the history records kinetic energy and plastic work so that a run
@@ -83,15 +88,16 @@ def parser():
     p.add_argument(
         "--reference-interval",
         type=int,
-        default=1,
-        help="steps between reference updates (1: updated Lagrangian every step, as in the paper)",
+        default=0,
+        help="steps between reference updates: 0 never (total Lagrangian, the default here: with the "
+        "paper's update every step, 1, the bar tears apart instead of necking: tensile instability)",
     )
     p.add_argument(
         "--h-over-dx",
         type=float,
-        default=2.0,
-        help="smoothing length over spacing; 2.0 keeps the nearest neighbours where W'' <= 0 (no tensile "
-        "instability); the paper's 1.3 makes the bar tear apart between particle layers before it necks",
+        default=1.3,
+        help="smoothing length over particle spacing (the paper's 1.3); with --reference-interval 1, use 2.0 "
+        "to delay the tensile instability (W'' <= 0 at the nearest neighbour)",
     )
     return p
 

@@ -28,8 +28,9 @@ class SolverSettings:
         grid_dim: Hash-grid cells per axis; 0 picks one from the body size.
         reference_interval: Steps between updates of the reference configuration (neighbours,
             L_a, F = f F_n): 1 is the paper's updated Lagrangian scheme; N > 1 keeps a
-            total-Lagrangian reference for N steps (kernel gradients that do not see the
-            stretch: no tensile instability in between).
+            total-Lagrangian reference for N steps; 0 never updates it (total Lagrangian: kernel
+            gradients that do not see the stretch, so no tensile instability; for moderate
+            distortion, e.g. necking, not for forging with large flow).
     """
 
     device: str = "cpu"
@@ -55,8 +56,8 @@ class SolverSettings:
             raise InputError(f"reconstruction '{self.reconstruction}' unknown: use 'linear' or 'constant'.")
         if self.neighbour_capacity < 0:
             raise InputError("neighbour_capacity must be >= 0 (0 picks one from h/dx).")
-        if self.reference_interval < 1:
-            raise InputError("reference_interval must be >= 1 step (1: update every step, as in the paper).")
+        if self.reference_interval < 0:
+            raise InputError("reference_interval must be >= 0 steps (1: every step, as in the paper; 0: never).")
         if self.health_check_interval < 1:
             raise InputError("health_check_interval must be >= 1 step.")
         if not self.dt_max > 0:

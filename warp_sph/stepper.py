@@ -320,7 +320,8 @@ class Simulation:
                     self._contact(die_stage, self.t + t_out * dt, W / (B * dt), B * dt)  # §6 rigid dies
         with phase("commit"):
             self._commit()  # history from u^{n+1}; u^{n+1} becomes u^n
-            if (self.step_count + 1) % self.settings.reference_interval == 0:
+            interval = self.settings.reference_interval
+            if interval and (self.step_count + 1) % interval == 0:
                 self._update_reference()  # F, H, J, V, X of the new reference; f = h = I, j = 1
                 self._reference_fresh = True
         self.die_points = die_stage
