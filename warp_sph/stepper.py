@@ -5,8 +5,11 @@ A step:
      the CFL time step (P-30);
   2. three SSP-RK3 stages, each: stress from the frozen history (§5), corrected gradients of v
      and p, conservation-law rates with upwind dissipation (§2-3), optional angular-momentum
-     projection, stage update with constraints (§6);
-  3. commit: F, H, J, history, volumes, new reference; f = h = I, j = 1.
+     projection, stage update with constraints (§6) and rigid-die contact;
+  3. commit: history from u^{n+1}; then the new reference: F, H, J, volumes, X; f = h = I, j = 1.
+With ``SolverSettings.reference_interval`` N > 1 (or 0: never) steps 1 and 3's reference update
+happen every N steps only, and the steps in between integrate f, h, j from the kept reference
+(total-Lagrangian windows); N = 1 is the paper's scheme.
 """
 
 from __future__ import annotations
