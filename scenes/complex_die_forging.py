@@ -285,6 +285,12 @@ def parser():
     )
     p.add_argument("--h-over-dx", type=float, default=1.3, help="smoothing length over particle spacing")
     p.add_argument("--no-snapshots", action="store_true", help="skip the displacement and PEEQ snapshots (pyvista)")
+    p.add_argument(
+        "--post",
+        action="store_true",
+        help="no run: redo summary figures, plot and snapshots from --out's history.csv and checkpoint.npz (e.g. of "
+        "an interrupted run; the state's figures and a snapshot_stopped.npz are of the checkpoint)",
+    )
     return p
 
 
@@ -431,22 +437,27 @@ def build(args):
 
 
 # ---- snapshots ---------------------------------------------------------------------------------
+def save_snapshot(s: ws.Simulation, ctx: dict, path: Path, paper_time: float) -> Path:
+    """Save positions [m], |u| [m], PEEQ, time [s], stroke [m], die translations [m] and dx [m] of the state
+    at t_n to ``path`` (.npz), for :func:`render_snapshot`; ``paper_time`` [s] labels it."""
+    f = s.fields()
+    np.savez(
+        path,
+        position=f["position"], displacement=np.linalg.norm(f["displacement"], axis=1), peeq=f["peeq"],
+        time=s.t, paper_time=paper_time, stroke=float(ctx["top"].offset[2] - s.die_points[1][2]),
+        die_points=np.array(s.die_points), dx=s.dx,
+    )  # fmt: skip
+    return path
+
+
 def snapshot_recorder(out: Path, ctx: dict) -> Callable[[ws.Simulation], None]:
-    """An on_step callback saving OUT/snapshot_<stroke>mm.npz (positions, |u|, PEEQ, die translations) in
+    """An on_step callback saving OUT/snapshot_t<paper time>s.npz (positions, |u|, PEEQ, die translations) in
     the step that crosses each snapshot time (resume-safe: a crossing happens in one step only)."""
 
     def on_step(s: ws.Simulation) -> None:
         for t_paper, t in ctx["snapshot_times"]:
             if s.t - s.info.dt < t * (1 - 1e-12) <= s.t:
-                f = s.fields()
-                stroke = float(ctx["top"].offset[2] - s.die_points[1][2])
-                np.savez(
-                    out / f"snapshot_t{t_paper:g}s.npz",
-                    position=f["position"], displacement=np.linalg.norm(f["displacement"], axis=1),
-                    peeq=f["peeq"], time=s.t, paper_time=t_paper, stroke=stroke,
-                    die_points=np.array(s.die_points),
-                    dx=s.dx,
-                )  # fmt: skip
+                save_snapshot(s, ctx, out / f"snapshot_t{t_paper:g}s.npz", t_paper)
 
     return on_step
 
@@ -539,7 +550,8 @@ def iso_image(data, field: str, dies: list[MeshDie], window=(900, 700)) -> np.nd
 
 def render_snapshot(npz: Path, field: str, dies: list[MeshDie], out: Path, iso: bool = True) -> Path:
     """A snapshot PNG: sections A-A (through a rib) and B-B (between ribs) with the dies cut from their meshes
-    (matplotlib), and, with ``iso``, an isometric view of the full part on the bottom die (pyvista)."""
+    (matplotlib), and, with ``iso``, an isometric view of the full part on the bottom die (pyvista, offscreen;
+    left out with a warning where pyvista cannot render)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -550,17 +562,24 @@ def render_snapshot(npz: Path, field: str, dies: list[MeshDie], out: Path, iso: 
     label, scale = FIELD_LABELS[field]
     vmax = max(float(np.asarray(data[field]).max()) * scale, 1e-9)
     geos = [DieGeometry(d, "cpu") for d in dies]
-    ncol = 3 if iso else 2
+    image = None
+    if iso:
+        try:
+            image = iso_image(data, field, dies)
+        except Exception as exc:  # no OpenGL context or no pyvista: the sections alone
+            sys.stderr.write(f"warning: isometric view not rendered ({exc!r}).\n")
+    ncol = 3 if image is not None else 2
     fig, axes = plt.subplots(1, ncol, figsize=(5.6 * ncol, 3.4), gridspec_kw={"width_ratios": [1.0] * ncol})
     for ax, name in zip(axes[:2], SECTIONS, strict=True):
         sc = draw_section(ax, data, field, geos, name, vmax, dx)
     fig.colorbar(sc, ax=axes[:2], label=label, shrink=0.8)
-    if iso:
-        axes[2].imshow(iso_image(data, field, dies))
+    if image is not None:
+        axes[2].imshow(image)
         axes[2].set_axis_off()
         axes[2].set_title("full part (4 x the quarter) on the bottom die", fontsize=9)
-    fig.suptitle(f"{label.split(' ')[0]}: t = {float(data['time']):.4g} s (paper t = {float(data['paper_time']):g} s), "
-                 f"stroke {1e3 * float(data['stroke']):.2f} mm, dx = {1e3 * dx:g} mm", fontsize=10)  # fmt: skip
+    when = f"t = {float(data['time']):.4g} s (paper t = {float(data['paper_time']):.4g} s)"
+    fig.suptitle(f"{label.split(' ')[0]}: {when}, stroke {1e3 * float(data['stroke']):.2f} mm, dx = {1e3 * dx:g} mm",
+                 fontsize=10)  # fmt: skip
     fig.savefig(out, dpi=110, bbox_inches="tight")
     plt.close(fig)
     return Path(out)
@@ -573,7 +592,8 @@ def snapshot_grid(out: Path, dies: list[MeshDie], path: Path) -> Path | None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    files = sorted(Path(out).glob("snapshot_t*s.npz"), key=lambda f: float(np.load(f)["paper_time"]))
+    files = sorted([*Path(out).glob("snapshot_t*s.npz"), *Path(out).glob("snapshot_stopped.npz")],
+                   key=lambda f: float(np.load(f)["paper_time"]))  # fmt: skip
     if not files:
         return None
     geos = [DieGeometry(d, "cpu") for d in dies]
@@ -585,7 +605,7 @@ def snapshot_grid(out: Path, dies: list[MeshDie], path: Path) -> Path | None:
         for j, (field, name) in enumerate((("displacement", "A-A"), ("peeq", "A-A"), ("peeq", "B-B"))):
             sc = draw_section(axes[i, j], d, field, geos, name, vmax[field], dx)
             axes[i, j].set_title(f"{FIELD_LABELS[field][0].split(' ')[0]}, section {name}: paper t = "
-                                 f"{float(d['paper_time']):g} s, stroke {1e3 * float(d['stroke']):.2f} mm",
+                                 f"{float(d['paper_time']):.4g} s, stroke {1e3 * float(d['stroke']):.2f} mm",
                                  fontsize=9)  # fmt: skip
             if i == len(data) - 1 and j < 2:
                 fig.colorbar(sc, ax=axes[:, j if j == 0 else slice(1, 3)], label=FIELD_LABELS[field][0],
@@ -598,7 +618,7 @@ def snapshot_grid(out: Path, dies: list[MeshDie], path: Path) -> Path | None:
 def snapshots(out: Path, dies: list[MeshDie]) -> list[Path]:
     """Render every OUT/snapshot_*.npz to displacement and PEEQ PNGs, and all of them into OUT/snapshots.png."""
     made = []
-    for npz in sorted(Path(out).glob("snapshot_t*s.npz")):
+    for npz in sorted([*Path(out).glob("snapshot_t*s.npz"), *Path(out).glob("snapshot_stopped.npz")]):
         for field in ("displacement", "peeq"):
             png = npz.with_name(npz.stem.replace("snapshot_", f"snapshot_{field}_") + ".png")
             made.append(render_snapshot(npz, field, dies, png))
@@ -769,9 +789,33 @@ def run(args) -> tuple[ws.Simulation, dict[str, np.ndarray], dict]:
     return sim, hist, ctx
 
 
+def post(args) -> tuple[ws.Simulation, dict[str, np.ndarray], dict]:
+    """Outputs of a run in --out from its files, without stepping: the history's figures, the state's (summary
+    figures, a snapshot ``snapshot_stopped.npz`` when the run stopped short) from checkpoint.npz."""
+    from warp_sph.io import read_history
+
+    out = Path(args.out)
+    if not (out / "checkpoint.npz").is_file() or not (out / "history.csv").is_file():
+        raise InputError(f"--post: '{out}' holds no history.csv and checkpoint.npz of a run.")
+    args.resume = False
+    sim, end_time, _, ctx = build(args)
+    sim.restore(out / "checkpoint.npz")
+    hist = {k: np.asarray(v, dtype=float) for k, v in read_history(out / "history.csv").items()}
+    summary = json.loads((out / "summary.json").read_text()) if (out / "summary.json").is_file() else {}
+    summary.update(summarise(sim, hist, ctx, args))
+    summary["state_figures_time_s"] = sim.t  # max_peeq, face gaps, corners, checkerboard: of the checkpoint
+    write_json(out / "summary.json", summary)
+    plot(hist, out / "force_stroke.png")
+    if not args.no_snapshots:
+        if sim.t < end_time * (1 - 1e-9):
+            save_snapshot(sim, ctx, out / "snapshot_stopped.npz", sim.t * args.time_scale)
+        snapshots(out, [ctx["bottom"], ctx["top"]])
+    return sim, hist, ctx
+
+
 def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
-    sim, hist, ctx = run(args)
+    sim, hist, ctx = post(args) if args.post else run(args)
     print(
         f"stroke {1e3 * hist['stroke'][-1]:.3f} mm: die force {1e-6 * hist['die_force'][-1]:.3f} MN, fill fraction "
         f"{hist['fill_fraction'][-1]:.4f}, flash {1e9 * hist['flash_volume'][-1]:.0f} mm^3, min neighbours "

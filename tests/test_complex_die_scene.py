@@ -56,6 +56,9 @@ def test_completes_the_shortened_stroke_quickly(coarse_run):
     assert summary["status"] == "completed"
     assert (out / "force_stroke.png").is_file() and (out / "particles.pvd").is_file()
     assert (out / "snapshot_t0.025s.npz").is_file(), "the paper's first snapshot (4.17 mm) lies within 6 mm"
+    for field in ("displacement", "peeq"):
+        assert (out / f"snapshot_{field}_t0.025s.png").is_file(), f"{field} snapshot rendered"
+    assert (out / "snapshots.png").is_file()
 
 
 def test_no_nan_and_volume_conserved(coarse_run):
