@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # GPU batches (each fits one device call of 600 s). Run after sourcing .gpu/b/install.sh, or with
-# PYTHONPATH=/tmp/wsph/site:$PWD on a warm machine.  Usage: bash bench/gpu_batch.sh A|B|C|D|E
+# PYTHONPATH=/tmp/wsph/site:$PWD on a warm machine.  Usage: bash bench/gpu_batch.sh A|B|C|D|E|F|G
 # Every piece has its own timeout and writes into $OUT as it goes, so a cut-off call still returns data.
 set -o pipefail
 export PYTHONUNBUFFERED=1
@@ -50,5 +50,27 @@ E)  # Taylor bar at 4, 8, 16 particles across the radius (histories and summarie
     timeout $left python scenes/taylor_bar.py --device cuda:0 --dx $(python -c "print(3.2e-3/$n)") --frames 0 \
       --no-snapshots --quiet --out "$OUT/taylor_n$n" 2>&1 | q | tee -a "$OUT/taylor.log"
     rm -f "$OUT/taylor_n$n/checkpoint.npz"
+  done ;;
+F)  # session 3: Taylor bar at three resolutions; the plate's full stroke at dx = 2 mm, three frictions and D^j off
+  bash "$0" E
+  for spec in "0 on" "0.1 on" "0.3 on" "0.1 off"; do set -- $spec
+    left=$((575 - SECONDS)); [ $left -lt 30 ] && break
+    dj=""; [ "$2" = off ] && dj="--no-volume-dissipation"
+    timeout $left python scenes/plate_forging.py --device cuda:0 --dx 2e-3 --time-scale 100 --mu $1 $dj --cfl-floor 0.5 \
+      --frames 0 --quiet --out "$OUT/plate_dx2_mu$1_dj$2" 2>&1 | q | tee -a "$OUT/plate.log"
+    rm -f "$OUT/plate_dx2_mu$1_dj$2/checkpoint.npz"
+  done ;;
+G)  # session 3: the plate at dx = 1.33 mm, three frictions; the hub dies at dx = 1 mm and 0.5 mm
+  for mu in 0 0.1 0.3; do
+    left=$((300 - SECONDS)); [ $left -lt 30 ] && break
+    timeout $left python scenes/plate_forging.py --device cuda:0 --dx 1.333e-3 --time-scale 100 --mu $mu --cfl-floor 0.5 \
+      --frames 0 --quiet --out "$OUT/plate_dx1.33_mu$mu" 2>&1 | q | tee -a "$OUT/plate.log"
+    rm -f "$OUT/plate_dx1.33_mu$mu/checkpoint.npz"
+  done
+  for dx in 1e-3 5e-4; do
+    left=$((580 - SECONDS)); [ $left -lt 30 ] && break
+    timeout $left python scenes/complex_die_forging.py --device cuda:0 --dx $dx --time-scale 100 --cfl-floor 0.5 \
+      --frames 0 --no-snapshots --quiet --out "$OUT/hub_dx$dx" 2>&1 | q | tee -a "$OUT/hub.log"
+    rm -f "$OUT/hub_dx$dx/checkpoint.npz"
   done ;;
 esac

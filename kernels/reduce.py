@@ -46,10 +46,12 @@ def cfl_time_step(
     alpha: wp.float64,
     cp: wp.float64,
     dt_max: wp.float64,
+    length_floor: wp.float64,
     dt: wp.array(dtype=wp.float64),
 ):
-    """dt = min(alpha min_ab |X_a - X_b| / c_p, dt_max)  [s] (P-30), one thread."""
+    """dt = min(alpha max(min_ab |X_a - X_b|, length_floor) / c_p, dt_max)  [s] (P-30; floor 0: the paper's),
+    one thread."""
     s = partial_min[0]
     for c in range(1, n_chunks):
         s = wp.min(s, partial_min[c])
-    dt[0] = wp.min(alpha * s / cp, dt_max)
+    dt[0] = wp.min(alpha * wp.max(s, length_floor) / cp, dt_max)

@@ -391,6 +391,7 @@ def build(args):
         volume_dissipation=args.volume_dissipation,
         h_over_dx=args.h_over_dx,
         mass_scaling=args.mass_scaling,
+        cfl_length_floor=args.cfl_floor,
     )
     scene = ws.Scene(body, ws.Material.copper(), dies=[bottom, top], name="complex_die_forging")
     sim = ws.Simulation(scene, settings)  # refuses particles inside a die

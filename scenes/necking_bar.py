@@ -128,6 +128,7 @@ def build(args) -> tuple[ws.Simulation, float, callable]:
         h_over_dx=args.h_over_dx,
         reference_interval=args.reference_interval,
         mass_scaling=args.mass_scaling,
+        cfl_length_floor=args.cfl_floor,
     )
     sim = ws.Simulation(ws.Scene(body, mat, prescribed=[pulled], name="necking_bar"), settings)
 

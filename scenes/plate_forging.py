@@ -84,7 +84,10 @@ def build(args):
     bottom = FlatDie("bottom", point=(0, 0, -gap), normal=(0, 0, 1), **fric)
     top = FlatDie("top", point=(0, 0, H0 + gap), normal=(0, 0, -1), velocity=lambda t: (0, 0, -v_die(t)), **fric)
     settings = ws.SolverSettings(
-        device=args.device, volume_dissipation=not args.no_volume_dissipation, mass_scaling=args.mass_scaling
+        device=args.device,
+        volume_dissipation=not args.no_volume_dissipation,
+        mass_scaling=args.mass_scaling,
+        cfl_length_floor=args.cfl_floor,
     )
     sim = ws.Simulation(ws.Scene(body, ws.Material.copper(), dies=[bottom, top], name="plate_forging"), settings)
 

@@ -115,6 +115,8 @@ def build(args) -> tuple[ws.Simulation, float, Callable[[ws.Simulation], dict[st
         volume_dissipation=not args.no_volume_dissipation,
         reference_interval=args.reference_interval,
         h_over_dx=args.h_over_dx,
+        mass_scaling=args.mass_scaling,
+        cfl_length_floor=args.cfl_floor,
     )
     scene = ws.Scene(body, ws.Material.copper(), dies=dies, prescribed=held, initial_velocity=v0, name="taylor_bar")
     sim = ws.Simulation(scene, settings)

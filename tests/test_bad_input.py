@@ -74,3 +74,12 @@ def test_bad_die_meshes_are_refused(tmp_path, copper):
     body = ws.box((2e-3, 2e-3, -2e-3), (6e-3, 6e-3, 3e-3), 1e-3)  # its lower layers sink into it
     with pytest.raises(ws.InputError, match="start inside die 'floor'"):
         ws.Simulation(ws.Scene(body, copper, dies=[die]))
+
+
+@pytest.mark.parametrize(
+    "kwargs,message",
+    [({"cfl": 1.5}, "cfl = 1.5"), ({"cfl_length_floor": 2.0}, "cfl_length_floor"), ({"mass_scaling": 0.5}, "mass")],
+)
+def test_solver_settings_out_of_range(kwargs, message):
+    with pytest.raises(ws.InputError, match=message):
+        ws.SolverSettings(**kwargs)

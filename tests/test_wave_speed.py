@@ -1,6 +1,7 @@
 """METHOD.md §8.4: a plane longitudinal wave in a laterally constrained column travels at c_p."""
 
 import numpy as np
+import pytest
 
 import warp_sph as ws
 
@@ -39,3 +40,15 @@ def test_plane_wave_speed_matches_cp(copper):
     assert None not in arrival, "the front did not reach the stations"
     c = (stations[1] - stations[0]) / (arrival[1] - arrival[0])
     assert abs(c / copper.cp - 1) < 0.02, f"wave speed {c:.1f} m/s vs c_p = {copper.cp:.1f} m/s"
+
+
+@pytest.mark.parametrize("floor", [0.0, 0.8])
+def test_time_step_follows_p30_and_its_length_floor(copper, floor):
+    """dt = alpha max(min |x_a - x_b|, floor dx) / c_p: a body squeezed to half its spacing in z halves the
+    paper's dt (floor 0); a floor of 0.8 dx keeps dt at 0.8 of the unsqueezed one."""
+    body = ws.box((0, 0, 0), (6e-3, 6e-3, 6e-3), 1e-3)
+    body.positions[:, 2] *= 0.5  # the smallest pair distance becomes dx/2
+    sim = ws.Simulation(ws.Scene(body, copper), ws.SolverSettings(cfl_length_floor=floor))
+    sim.ensure_neighbours()
+    length = max(0.5, floor) * body.dx
+    assert sim.info.dt == pytest.approx(0.3 * length / copper.cp, rel=1e-12)

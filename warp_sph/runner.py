@@ -39,6 +39,13 @@ def common_parser(description: str, dx: float, end_time: float) -> argparse.Argu
         default=1.0,
         help="density factor for quasi-static runs (time step grows by its square root; watch ke_over_ie)",
     )
+    p.add_argument(
+        "--cfl-floor",
+        type=float,
+        default=0.0,
+        help="lower bound on the length of the CFL rule P-30 as a fraction of dx (0: the paper's smallest pair "
+        "distance; see SolverSettings.cfl_length_floor)",
+    )
     p.add_argument("--frames", type=int, default=20, help="number of ParaView frames over the run (0: none)")
     p.add_argument(
         "--frame-every", type=float, default=None, help="process time between frames [s] (replaces --frames)"

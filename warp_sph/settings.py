@@ -34,6 +34,12 @@ class SolverSettings:
         mass_scaling: Factor on the density [-] for quasi-static processes: inertia grows by it and
             the wave speeds fall by its square root, so the time step grows by sqrt(factor); 1 is
             physical. Check that kinetic energy stays small against internal energy (ke_over_ie).
+        cfl_length_floor: Lower bound on the length of P-30 as a fraction of dx [-]: dt = alpha
+            max(min |x_a - x_b|, cfl_length_floor dx) / c_p. 0 (default) is the paper's rule. The
+            stable step of the scheme is set by the smoothing length h, which stays 1.3 dx; where
+            a forging squeezes a few particle pairs together at a die corner, the paper's rule lets
+            those pairs shrink dt tenfold (docs/VALIDATION.md §4 measures 0.5 as stable and
+            result-neutral there).
     """
 
     device: str = "cpu"
@@ -50,10 +56,15 @@ class SolverSettings:
     grid_dim: int = 0
     reference_interval: int = 1
     mass_scaling: float = 1.0
+    cfl_length_floor: float = 0.0
 
     def __post_init__(self) -> None:
         if not (self.mass_scaling >= 1.0 and math.isfinite(self.mass_scaling)):
             raise InputError(f"mass_scaling = {self.mass_scaling} must be >= 1 (1: physical density).")
+        if not (0.0 <= self.cfl_length_floor <= 1.0):
+            raise InputError(
+                f"cfl_length_floor = {self.cfl_length_floor} must lie in [0, 1] (of dx; 0: P-30)."
+            )
         if not (0.5 <= self.h_over_dx <= 4.0):
             raise InputError(f"h_over_dx = {self.h_over_dx} is outside [0.5, 4]: the method is tuned for 1.3.")
         if not (0.0 < self.cfl <= 1.0):

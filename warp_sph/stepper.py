@@ -339,10 +339,7 @@ class Simulation:
         """Advance one time step (METHOD.md §4)."""
         phase = self._phase
         with phase("neighbours"):
-            if self._reference_fresh:
-                self.update_neighbours()  # §1: the reference configuration is the one at t_n
-                self._reference_fresh = False
-            else:
+            if not self.ensure_neighbours():  # §1: the reference configuration is the one at t_n
                 self._current_time_step()  # reference kept (reference_interval > 1)
         self.state.reaction.zero_()
         for f in self.die_force:
@@ -379,6 +376,15 @@ class Simulation:
         self.step_count += 1
         if self.step_count % self.settings.health_check_interval == 0:
             self.check_health()
+
+    def ensure_neighbours(self) -> bool:
+        """Build neighbour lists, L_a and dt for the reference at t_n unless they are current; True if built
+        (what the next step would do first, so a step after it gives the same result)."""
+        if not self._reference_fresh:
+            return False
+        self.update_neighbours()
+        self._reference_fresh = False
+        return True
 
     def update_neighbours(self) -> None:
         """Neighbour lists, correction matrices L_a and the time step of the reference X."""
@@ -419,7 +425,14 @@ class Simulation:
         wp.launch(
             reduce.cfl_time_step,
             dim=1,
-            inputs=[self.partial_min, self.n_chunks, self.settings.cfl, self.material.cp, self.settings.dt_max],
+            inputs=[
+                self.partial_min,
+                self.n_chunks,
+                self.settings.cfl,
+                self.material.cp,
+                self.settings.dt_max,
+                self.settings.cfl_length_floor * self.dx,
+            ],
             outputs=[self.dt],
             device=d,
         )
