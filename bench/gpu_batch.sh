@@ -51,26 +51,23 @@ E)  # Taylor bar at 4, 8, 16 particles across the radius (histories and summarie
       --no-snapshots --quiet --out "$OUT/taylor_n$n" 2>&1 | q | tee -a "$OUT/taylor.log"
     rm -f "$OUT/taylor_n$n/checkpoint.npz"
   done ;;
-F)  # session 3: Taylor bar at three resolutions; the plate's full stroke at dx = 2 mm, three frictions and D^j off
+F)  # session 3: Taylor bar at three resolutions; the necking bar at time scale 3 (r0/12, r0/16)
   bash "$0" E
+  for spec in "12 3" "16 3"; do set -- $spec
+    left=$((585 - SECONDS)); [ $left -lt 60 ] && break
+    timeout $left python scenes/necking_bar.py --device cuda:0 --dx $(python -c "print(6.413e-3/$1)") --time-scale $2 \
+      --frames 0 --quiet --out "$OUT/necking_n$1_ts$2" 2>&1 | q | tee -a "$OUT/necking.log"
+    rm -f "$OUT/necking_n$1_ts$2/checkpoint.npz"
+  done ;;
+G)  # session 3: the plate's full stroke at dx = 2 mm (P-30 length floor 0.5 dx), three frictions and D^j off; hub dx 1 mm
   for spec in "0 on" "0.1 on" "0.3 on" "0.1 off"; do set -- $spec
-    left=$((575 - SECONDS)); [ $left -lt 30 ] && break
+    left=$((440 - SECONDS)); [ $left -lt 30 ] && break
     dj=""; [ "$2" = off ] && dj="--no-volume-dissipation"
-    timeout $left python scenes/plate_forging.py --device cuda:0 --dx 2e-3 --time-scale 100 --mu $1 $dj --cfl-floor 0.5 \
-      --frames 0 --quiet --out "$OUT/plate_dx2_mu$1_dj$2" 2>&1 | q | tee -a "$OUT/plate.log"
+    timeout $((left < 110 ? left : 110)) python scenes/plate_forging.py --device cuda:0 --dx 2e-3 --time-scale 100 --mu $1 \
+      $dj --cfl-floor 0.5 --frames 0 --quiet --out "$OUT/plate_dx2_mu$1_dj$2" 2>&1 | q | tee -a "$OUT/plate.log"
     rm -f "$OUT/plate_dx2_mu$1_dj$2/checkpoint.npz"
-  done ;;
-G)  # session 3: the plate at dx = 1.33 mm, three frictions; the hub dies at dx = 1 mm and 0.5 mm
-  for mu in 0 0.1 0.3; do
-    left=$((300 - SECONDS)); [ $left -lt 30 ] && break
-    timeout $left python scenes/plate_forging.py --device cuda:0 --dx 1.333e-3 --time-scale 100 --mu $mu --cfl-floor 0.5 \
-      --frames 0 --quiet --out "$OUT/plate_dx1.33_mu$mu" 2>&1 | q | tee -a "$OUT/plate.log"
-    rm -f "$OUT/plate_dx1.33_mu$mu/checkpoint.npz"
   done
-  for dx in 1e-3 5e-4; do
-    left=$((580 - SECONDS)); [ $left -lt 30 ] && break
-    timeout $left python scenes/complex_die_forging.py --device cuda:0 --dx $dx --time-scale 100 --cfl-floor 0.5 \
-      --frames 0 --no-snapshots --quiet --out "$OUT/hub_dx$dx" 2>&1 | q | tee -a "$OUT/hub.log"
-    rm -f "$OUT/hub_dx$dx/checkpoint.npz"
-  done ;;
+  left=$((585 - SECONDS)); [ $left -gt 30 ] && timeout $left python scenes/complex_die_forging.py --device cuda:0 --dx 1e-3 \
+    --time-scale 100 --cfl-floor 0.5 --frames 0 --no-snapshots --quiet --out "$OUT/hub_dx1mm" 2>&1 | q | tee -a "$OUT/hub.log"
+  rm -f "$OUT/hub_dx1mm/checkpoint.npz" ;;
 esac
