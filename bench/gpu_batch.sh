@@ -51,23 +51,21 @@ E)  # Taylor bar at 4, 8, 16 particles across the radius (histories and summarie
       --no-snapshots --quiet --out "$OUT/taylor_n$n" 2>&1 | q | tee -a "$OUT/taylor.log"
     rm -f "$OUT/taylor_n$n/checkpoint.npz"
   done ;;
-F)  # session 3: Taylor bar at three resolutions; the necking bar at time scale 3 (r0/12, r0/16)
+F)  # session 3: Taylor bar at three resolutions; the plate's full stroke at dx = 2 mm (P-30 length floor 0.5 dx),
+    # three frictions and D^j off (histories and summaries only)
   bash "$0" E
-  for spec in "12 3" "16 3"; do set -- $spec
-    left=$((585 - SECONDS)); [ $left -lt 60 ] && break
-    timeout $left python scenes/necking_bar.py --device cuda:0 --dx $(python -c "print(6.413e-3/$1)") --time-scale $2 \
-      --frames 0 --quiet --out "$OUT/necking_n$1_ts$2" 2>&1 | q | tee -a "$OUT/necking.log"
-    rm -f "$OUT/necking_n$1_ts$2/checkpoint.npz"
-  done ;;
-G)  # session 3: the plate's full stroke at dx = 2 mm (P-30 length floor 0.5 dx), three frictions and D^j off; hub dx 1 mm
   for spec in "0 on" "0.1 on" "0.3 on" "0.1 off"; do set -- $spec
-    left=$((440 - SECONDS)); [ $left -lt 30 ] && break
+    left=$((585 - SECONDS)); [ $left -lt 30 ] && break
     dj=""; [ "$2" = off ] && dj="--no-volume-dissipation"
-    timeout $((left < 110 ? left : 110)) python scenes/plate_forging.py --device cuda:0 --dx 2e-3 --time-scale 100 --mu $1 \
+    timeout $((left < 120 ? left : 120)) python scenes/plate_forging.py --device cuda:0 --dx 2e-3 --time-scale 100 --mu $1 \
       $dj --cfl-floor 0.5 --frames 0 --quiet --out "$OUT/plate_dx2_mu$1_dj$2" 2>&1 | q | tee -a "$OUT/plate.log"
     rm -f "$OUT/plate_dx2_mu$1_dj$2/checkpoint.npz"
-  done
-  left=$((585 - SECONDS)); [ $left -gt 30 ] && timeout $left python scenes/complex_die_forging.py --device cuda:0 --dx 1e-3 \
-    --time-scale 100 --cfl-floor 0.5 --frames 0 --no-snapshots --quiet --out "$OUT/hub_dx1mm" 2>&1 | q | tee -a "$OUT/hub.log"
-  rm -f "$OUT/hub_dx1mm/checkpoint.npz" ;;
+  done ;;
+G)  # session 3: the hub dies at dx = 1 mm (P-30 floor 0.5 dx); the necking bar r0/12 at time scale 3
+  timeout 330 python scenes/complex_die_forging.py --device cuda:0 --dx 1e-3 --time-scale 100 --cfl-floor 0.5 \
+    --frames 0 --no-snapshots --quiet --out "$OUT/hub_dx1mm" 2>&1 | q | tee -a "$OUT/hub.log"
+  rm -f "$OUT/hub_dx1mm/checkpoint.npz"
+  left=$((585 - SECONDS)); [ $left -gt 60 ] && timeout $left python scenes/necking_bar.py --device cuda:0 \
+    --dx $(python -c "print(6.413e-3/12)") --time-scale 3 --frames 0 --quiet --out "$OUT/necking_n12_ts3" 2>&1 | q | tee -a "$OUT/necking.log"
+  rm -f "$OUT/necking_n12_ts3/checkpoint.npz" ;;
 esac
