@@ -54,12 +54,12 @@ E)  # Taylor bar at 4, 8, 16 particles across the radius (histories and summarie
 F)  # session 3: Taylor bar at three resolutions; the plate's full stroke at dx = 2 mm (P-30 length floor 0.5 dx),
     # three frictions and D^j off (histories and summaries only)
   bash "$0" E
-  for spec in "0 on" "0.1 on" "0.3 on" "0.1 off"; do set -- $spec
+  for spec in "0.1 on 6e-3" "0.1 off 6e-3" "0 on 20e-3" "0.1 on 20e-3" "0.3 on 20e-3"; do set -- $spec
     left=$((585 - SECONDS)); [ $left -lt 30 ] && break
     dj=""; [ "$2" = off ] && dj="--no-volume-dissipation"
     timeout $((left < 120 ? left : 120)) python scenes/plate_forging.py --device cuda:0 --dx 2e-3 --time-scale 100 --mu $1 \
-      $dj --cfl-floor 0.5 --frames 0 --quiet --out "$OUT/plate_dx2_mu$1_dj$2" 2>&1 | q | tee -a "$OUT/plate.log"
-    rm -f "$OUT/plate_dx2_mu$1_dj$2/checkpoint.npz"
+      $dj --stroke $3 --cfl-floor 0.5 --frames 0 --quiet --out "$OUT/plate_dx2_mu$1_dj$2_s$3" 2>&1 | q | tee -a "$OUT/plate.log"
+    rm -f "$OUT/plate_dx2_mu$1_dj$2_s$3/checkpoint.npz"
   done ;;
 G)  # session 3: the hub dies at dx = 1 mm (P-30 floor 0.5 dx); the necking bar r0/12 at time scale 3
   timeout 330 python scenes/complex_die_forging.py --device cuda:0 --dx 1e-3 --time-scale 100 --cfl-floor 0.5 \
