@@ -51,21 +51,29 @@ E)  # Taylor bar at 4, 8, 16 particles across the radius (histories and summarie
       --no-snapshots --quiet --out "$OUT/taylor_n$n" 2>&1 | q | tee -a "$OUT/taylor.log"
     rm -f "$OUT/taylor_n$n/checkpoint.npz"
   done ;;
-F)  # session 3: Taylor bar at three resolutions; the plate's full stroke at dx = 2 mm (P-30 length floor 0.5 dx),
-    # three frictions and D^j off (histories and summaries only)
+F)  # session 3, after the mirror-image fix: plate (ghost dies, frictionless) full stroke at dx = 2 mm, Taylor x3,
+    # necking r0/8, r0/16, r0/12 at time scale 10; the plate with friction (contact, P-30 floor 0.5)
+  timeout 150 python scenes/plate_forging.py --device cuda:0 --dx 2e-3 --time-scale 100 --mu 0 --ghost-dies --frames 0 \
+    --quiet --out "$OUT/plate_dx2_ghost_mu0" 2>&1 | q | tee -a "$OUT/plate.log"
+  rm -f "$OUT/plate_dx2_ghost_mu0/checkpoint.npz"
   bash "$0" E
-  for spec in "0.1 on 6e-3" "0.1 off 6e-3" "0 on 20e-3" "0.1 on 20e-3" "0.3 on 20e-3"; do set -- $spec
+  for n in 8 16 12; do
+    left=$((585 - SECONDS)); [ $left -lt 60 ] && break
+    timeout $left python scenes/necking_bar.py --device cuda:0 --dx $(python -c "print(6.413e-3/$n)") --time-scale 10 \
+      --frames 0 --quiet --out "$OUT/necking_n$n" 2>&1 | q | tee -a "$OUT/necking.log"
+    rm -f "$OUT/necking_n$n/checkpoint.npz"
+  done
+  for mu in 0.1 0.3; do
     left=$((585 - SECONDS)); [ $left -lt 30 ] && break
-    dj=""; [ "$2" = off ] && dj="--no-volume-dissipation"
-    timeout $((left < 120 ? left : 120)) python scenes/plate_forging.py --device cuda:0 --dx 2e-3 --time-scale 100 --mu $1 \
-      $dj --stroke $3 --cfl-floor 0.5 --frames 0 --quiet --out "$OUT/plate_dx2_mu$1_dj$2_s$3" 2>&1 | q | tee -a "$OUT/plate.log"
-    rm -f "$OUT/plate_dx2_mu$1_dj$2_s$3/checkpoint.npz"
+    timeout $left python scenes/plate_forging.py --device cuda:0 --dx 2e-3 --time-scale 100 --mu $mu --cfl-floor 0.5 \
+      --frames 0 --quiet --out "$OUT/plate_dx2_mu$mu" 2>&1 | q | tee -a "$OUT/plate.log"
+    rm -f "$OUT/plate_dx2_mu$mu/checkpoint.npz"
   done ;;
-G)  # session 3: the hub dies at dx = 1 mm (P-30 floor 0.5 dx); the necking bar r0/12 at time scale 3
-  timeout 330 python scenes/complex_die_forging.py --device cuda:0 --dx 1e-3 --time-scale 100 --cfl-floor 0.5 \
-    --frames 0 --no-snapshots --quiet --out "$OUT/hub_dx1mm" 2>&1 | q | tee -a "$OUT/hub.log"
-  rm -f "$OUT/hub_dx1mm/checkpoint.npz"
-  left=$((585 - SECONDS)); [ $left -gt 60 ] && timeout $left python scenes/necking_bar.py --device cuda:0 \
-    --dx $(python -c "print(6.413e-3/12)") --time-scale 3 --frames 0 --quiet --out "$OUT/necking_n12_ts3" 2>&1 | q | tee -a "$OUT/necking.log"
-  rm -f "$OUT/necking_n12_ts3/checkpoint.npz" ;;
+G)  # session 3: the plate (ghost dies, frictionless) at dx = 1.33 mm; the hub dies at dx = 1 mm (P-30 floor 0.5 dx)
+  timeout 300 python scenes/plate_forging.py --device cuda:0 --dx 1.333e-3 --time-scale 100 --mu 0 --ghost-dies \
+    --frames 0 --quiet --out "$OUT/plate_dx1.33_ghost_mu0" 2>&1 | q | tee -a "$OUT/plate.log"
+  rm -f "$OUT/plate_dx1.33_ghost_mu0/checkpoint.npz"
+  left=$((585 - SECONDS)); [ $left -gt 30 ] && timeout $left python scenes/complex_die_forging.py --device cuda:0 --dx 1e-3 \
+    --time-scale 100 --cfl-floor 0.5 --frames 0 --no-snapshots --quiet --out "$OUT/hub_dx1mm" 2>&1 | q | tee -a "$OUT/hub.log"
+  rm -f "$OUT/hub_dx1mm/checkpoint.npz" ;;
 esac

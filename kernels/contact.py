@@ -224,3 +224,19 @@ def die_contact(
 
 wp.overload(die_contact, {"die": PlaneDie})
 wp.overload(die_contact, {"die": MeshDie})
+
+
+@wp.kernel
+def ghost_die_update(
+    weight: wp.float64,
+    weight_dt: wp.float64,
+    ghost_force: wp.array(dtype=wp.vec3d),
+    ghost_power: wp.array(dtype=wp.float64),
+    die_force: wp.array(dtype=wp.vec3d),
+    work: wp.array(dtype=wp.float64),
+):
+    """A ghost die after a stage: die_force[a] -= W f_ghost[a] (the particle's force on the die [N], RK-weighted),
+    work[a] += W dt P_ghost[a] (the die's work on the particle [J]; pass weight_dt = 0 to add no work)."""
+    a = wp.tid()
+    die_force[a] = die_force[a] - weight * ghost_force[a]
+    work[a] = work[a] + weight_dt * ghost_power[a]

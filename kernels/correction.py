@@ -11,7 +11,7 @@ pairs into stiff springs: measured, a particle 0.9 of the support from a corner 
 
 import warp as wp
 
-from kernels.mirror import MirrorPlanes, image_point, image_signs, neighbour_index
+from kernels.mirror import MirrorPlanes, image_point, neighbour_index
 from kernels.sph import wendland_c2_grad
 from kernels.tensor import frobenius, identity3
 
@@ -49,7 +49,7 @@ def correction_matrix(
     for k in range(count[a]):
         e = neighbours[a, k]
         b = neighbour_index(e)
-        d = xa - image_point(image_signs(e), X[b], planes)
+        d = xa - image_point(e, X[b], planes)
         M += V[b] * wp.outer(wendland_c2_grad(d, h), -d)
         dmin = wp.min(dmin, wp.length(d))
     min_distance[a] = dmin
@@ -88,5 +88,5 @@ def pair_min_distance(
     dmin = wp.float64(1.0e30)
     for k in range(count[a]):
         e = neighbours[a, k]
-        dmin = wp.min(dmin, wp.length(xa - image_point(image_signs(e), x[neighbour_index(e)], planes)))
+        dmin = wp.min(dmin, wp.length(xa - image_point(e, x[neighbour_index(e)], planes)))
     min_distance[a] = dmin

@@ -12,7 +12,17 @@ with linear reconstruction U^L = U_a + 1/2 (grad U)_a (X_b - X_a), U^R = U_b - 1
 
 import warp as wp
 
-from kernels.mirror import MirrorPlanes, image_point, image_signs, image_tensor, image_vector, neighbour_index
+from kernels.mirror import (
+    MirrorPlanes,
+    die_crossing,
+    die_velocity,
+    image_point,
+    image_signs,
+    image_tensor,
+    image_vector,
+    image_velocity,
+    neighbour_index,
+)
 from kernels.sph import wendland_c2_grad
 from kernels.tensor import tensor_cross
 
@@ -70,11 +80,19 @@ def conservation_rates(
     dh_dt: wp.array(dtype=wp.mat33d),
     dj_dt: wp.array(dtype=wp.float64),
     dissipation_rate: wp.array(dtype=wp.float64),
+    ghost_force_lo: wp.array(dtype=wp.vec3d),
+    ghost_force_hi: wp.array(dtype=wp.vec3d),
+    ghost_power: wp.array(dtype=wp.float64),
 ):
     """Force on a [N] (central + D^p), its upwind part, dh/dt [1/s], dj/dt [1/s], and the rate [W]
     at which the upwind terms take energy from particle a: -(D^p . v_a) - p_a V_a (dj/dt)_upwind
     (p_a = dU/dJ, so the second part is minus the rate of stored energy the D^j term causes);
-    summed over the particles both parts are sums of squared jumps, so non-negative."""
+    summed over the particles both parts are sums of squared jumps, so non-negative.
+
+    Flat ghost dies (mirror planes flagged in ``planes.dies``): ghost_force_lo/hi[a] the force [N] of the
+    lower/upper die on a (the pair terms with images across it, central + upwind), ghost_power[a] the
+    power [W] of the dies on a, central ghost force . die velocity (the upwind part of the die's power is
+    in the dissipation rate, which sums -D . v_a over the ghost pairs too)."""
     a = wp.tid()
     xa = X[a]
     Va = V[a]
@@ -89,26 +107,42 @@ def conservation_rates(
     central = wp.vec3d()
     upwind = wp.vec3d()
     vol = wp.float64(0.0)
+    g_lo = wp.vec3d()
+    g_hi = wp.vec3d()
+    power = wp.float64(0.0)
     for k in range(count[a]):
         e = neighbours[a, k]
         b = neighbour_index(e)
         sb = image_signs(e)
-        dX = image_point(sb, X[b], planes) - xa
+        dX = image_point(e, X[b], planes) - xa
         gw = wendland_c2_grad(-dX, h_smooth)
         VV = Va * V[b]
         Lb = image_tensor(sb, L[b])
-        central += VV * (PLa * gw + image_tensor(sb, P[b]) * (Lb * gw))
+        pair = VV * (PLa * gw + image_tensor(sb, P[b]) * (Lb * gw))
+        central += pair
+        pair_up = wp.vec3d()
         if stab.momentum != 0 or stab.volume != 0:
             gs_norm = VV * wp.length((La + Lb) * gw)
             rho_ave = wp.float64(0.5) * (rho_a + waves.rho0 / J_n[b])
             if stab.momentum != 0:
-                vb = image_vector(sb, v[b]) - half_lin * (image_tensor(sb, grad_v[b]) * dX)
+                vb = image_velocity(e, v[b], planes) - half_lin * (image_tensor(sb, grad_v[b]) * dX)
                 jump = vb - (va + half_lin * (Ga * dX))
-                upwind += momentum_dissipation(gs_norm, rho_ave, wp.normalize(dX), jump, waves)
+                pair_up = momentum_dissipation(gs_norm, rho_ave, wp.normalize(dX), jump, waves)
+                upwind += pair_up
             if stab.volume != 0:
                 pb = p[b] - half_lin * wp.dot(image_vector(sb, grad_p[b]), dX)
                 jump_p = pb - (pa + half_lin * wp.dot(gpa, dX))
                 vol += gs_norm / (wp.float64(2.0) * rho_ave * waves.cp) * jump_p
+        side = die_crossing(e, planes)
+        if side == 2:
+            g_hi += pair + pair_up
+            power += wp.dot(pair + pair_up, die_velocity(e, planes))
+        elif side == 1:
+            g_lo += pair + pair_up
+            power += wp.dot(pair + pair_up, die_velocity(e, planes))
+    ghost_force_lo[a] = g_lo
+    ghost_force_hi[a] = g_hi
+    ghost_power[a] = power
     force[a] = central + upwind
     upwind_force[a] = upwind
     dh_dt[a] = tensor_cross(f[a], Ga)

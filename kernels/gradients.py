@@ -6,7 +6,7 @@ V_a df_a/dt = sum_b 1/2 (v_b - v_a) (x) g_ab = V_a (grad v)_a.
 
 import warp as wp
 
-from kernels.mirror import MirrorPlanes, image_point, image_signs, image_vector, neighbour_index
+from kernels.mirror import MirrorPlanes, image_point, image_velocity, neighbour_index
 from kernels.sph import wendland_c2_grad
 
 wp.set_module_options({"enable_backward": False})
@@ -37,9 +37,8 @@ def velocity_and_pressure_gradients(
     for k in range(count[a]):
         e = neighbours[a, k]
         b = neighbour_index(e)
-        sb = image_signs(e)
-        gw = V[b] * (La * wendland_c2_grad(xa - image_point(sb, X[b], planes), h))
-        gv += wp.outer(image_vector(sb, v[b]) - va, gw)
+        gw = V[b] * (La * wendland_c2_grad(xa - image_point(e, X[b], planes), h))
+        gv += wp.outer(image_velocity(e, v[b], planes) - va, gw)
         gp += (p[b] - pa) * gw
     grad_v[a] = gv
     grad_p[a] = gp

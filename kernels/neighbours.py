@@ -7,7 +7,7 @@ the overflow (``max_count`` > K), grows the capacity and rebuilds: never silent 
 
 import warp as wp
 
-from kernels.mirror import MirrorPlanes, image_point, pack_neighbour
+from kernels.mirror import MirrorPlanes, pack_neighbour, plane_value, reflect_point
 
 wp.set_module_options({"enable_backward": False})
 
@@ -26,21 +26,26 @@ def build_neighbour_list(
     """All particles and mirror images b != a with |X_a - X_b| < radius (the support 2h) [m].
 
     The images of b near a are the particles near the image of a: the grid is queried at each
-    reflection of X_a that lies within the support of X_a.
+    reflection of X_a that lies within twice the support of X_a, i.e. wherever X_a is within the support
+    of the plane(s) crossed (an image of b can be within reach of a particle that is half to one support
+    from the plane). Per axis: no reflection, across its lower plane, or across its upper plane, so a
+    body thinner than two supports between two planes sees both.
     """
     a = wp.tid()
     xa = X[a]
     n = int(0)
     tiny = wp.float64(1.0e-9) * radius
-    for code in range(8):
-        if (code & planes.axes) == code:
+    for code in range(64):  # reflection bits 0-2, and which of them cross the axis' upper plane (bits 3-5)
+        r = code & 7
+        hi = code >> 3
+        if (hi & ~r) == 0 and (hi & ~planes.axes_hi) == 0 and ((r & ~hi) & ~planes.axes) == 0:
             s = wp.vec3d(
-                wp.float64(1 - 2 * (code & 1)),
-                wp.float64(1 - 2 * ((code >> 1) & 1)),
-                wp.float64(1 - 2 * ((code >> 2) & 1)),
+                wp.float64(1 - 2 * (r & 1)),
+                wp.float64(1 - 2 * ((r >> 1) & 1)),
+                wp.float64(1 - 2 * ((r >> 2) & 1)),
             )
-            q = image_point(s, xa, planes)
-            if wp.length(q - xa) < radius:
+            q = reflect_point(s, xa, plane_value(hi, planes.offset, planes.offset_hi))
+            if wp.length(q - xa) < wp.float64(2.0) * radius:  # a within the support of the plane(s) crossed
                 query = wp.hash_grid_query(grid, q, radius)
                 b = int(0)
                 while wp.hash_grid_query_next(query, b):

@@ -64,6 +64,12 @@ def parser():
     )
     p.add_argument("--stroke", type=float, default=STROKE, help="die stroke [m]")
     p.add_argument("--no-volume-dissipation", action="store_true", help="switch the D^j term off")
+    p.add_argument(
+        "--ghost-dies",
+        action="store_true",
+        help="frictionless dies by mirror ghosts (full kernel support at the faces; a cell-centred disc) instead of "
+        "kinematic contact with a particle layer on each face; needs --mu 0",
+    )
     return p
 
 
@@ -77,10 +83,15 @@ def build(args):
     ramp = 0.04 * args.stroke / speed
     v_die, u_die = smoothstep_ramp(speed, ramp)
     full_time = ramp + (args.stroke - u_die(ramp)) / speed
-    # particle layers on both die faces (half volume), the dies dx/2 beyond them (METHOD.md §6 gap)
-    body = ws.cylinder(R0, (0.0, H0), args.dx, sector="quarter", node_z=[0.0, H0])
-    gap = 0.5 * args.dx
-    fric = {"mu": args.mu, "friction_factor": args.friction_factor}
+    if args.ghost_dies:  # a cell-centred disc (first layers dx/2 inside the faces), the ghost dies at the faces
+        if args.mu != 0 or args.friction_factor != 0:
+            raise InputError("--ghost-dies are frictionless: pass --mu 0 (kinematic contact carries friction).")
+        body = ws.cylinder(R0, (0.0, H0), args.dx, sector="quarter")
+        gap = 0.0
+    else:  # particle layers on both die faces (half volume), the dies dx/2 beyond them (METHOD.md §6 gap)
+        body = ws.cylinder(R0, (0.0, H0), args.dx, sector="quarter", node_z=[0.0, H0])
+        gap = 0.5 * args.dx
+    fric = {"mu": args.mu, "friction_factor": args.friction_factor, "ghosts": args.ghost_dies}
     bottom = FlatDie("bottom", point=(0, 0, -gap), normal=(0, 0, 1), **fric)
     top = FlatDie("top", point=(0, 0, H0 + gap), normal=(0, 0, -1), velocity=lambda t: (0, 0, -v_die(t)), **fric)
     settings = ws.SolverSettings(
@@ -142,7 +153,8 @@ def main(argv: list[str] | None = None) -> int:
                 "the process is not quasi-static; lower --time-scale.\n"
             )
 
-    info = {"mu": args.mu, "time_scale": args.time_scale, "die_speed_m_per_s": SPEED * args.time_scale}
+    info = {"mu": args.mu, "time_scale": args.time_scale, "die_speed_m_per_s": SPEED * args.time_scale,
+            "dies": "ghost" if args.ghost_dies else "contact"}  # fmt: skip
     hist = run_scene(sim, args.out, end_time, row, COLUMNS, on_record=check, summary=info, **run_options(args))
     cb = checkerboard_index(sim)
     out = Path(args.out)
@@ -152,7 +164,8 @@ def main(argv: list[str] | None = None) -> int:
     summary["pressure_checkerboard_index"] = cb
     x, x0 = sim.positions(), sim.scene.body.positions
     r = np.hypot(x[:, 0], x[:, 1])
-    faces = (x0[:, 2] < 1e-6 * args.dx) | (x0[:, 2] > H0 - 1e-6 * args.dx)
+    edge = 0.5 * args.dx if args.ghost_dies else 0.0  # the particle layers next to the dies
+    faces = (x0[:, 2] < edge + 1e-6 * args.dx) | (x0[:, 2] > H0 - edge - 1e-6 * args.dx)
     last = {k: float(v[-1]) for k, v in hist.items()}
     summary.update(
         {

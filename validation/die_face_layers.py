@@ -7,7 +7,8 @@ particle layouts at the dies and writes, per layer of the inner disc (r < 60 mm)
 stress, pressure, PEEQ and vertical velocity, plus the die force against the analytic one:
 
 - ``node``: a half-volume particle layer on each die face, the dies dx/2 beyond it (the scenes' layout);
-- ``cell``: a cell-centred lattice (first layer dx/2 inside the faces), the dies at the faces.
+- ``cell``: a cell-centred lattice (first layer dx/2 inside the faces), the dies at the faces;
+- ``ghost``: the cell-centred lattice with ghost dies (``FlatDie(ghosts=True)``: mirror images across the faces).
 
     python validation/die_face_layers.py --stroke 3e-3 --out results/die_face_layers
 
@@ -41,8 +42,10 @@ def press(layout: str, dx: float, stroke: float, speed: float, device: str) -> t
         body, gap = ws.cylinder(R0, (0.0, H0), dx, sector="quarter", node_z=[0.0, H0]), 0.5 * dx
     else:
         body, gap = ws.cylinder(R0, (0.0, H0), dx, sector="quarter"), 0.0
-    bottom = FlatDie("bottom", point=(0, 0, -gap), normal=(0, 0, 1), mu=0.0)
-    top = FlatDie("top", point=(0, 0, H0 + gap), normal=(0, 0, -1), velocity=lambda t: (0, 0, -v_die(t)), mu=0.0)
+    ghosts = layout == "ghost"
+    bottom = FlatDie("bottom", point=(0, 0, -gap), normal=(0, 0, 1), mu=0.0, ghosts=ghosts)
+    top = FlatDie("top", point=(0, 0, H0 + gap), normal=(0, 0, -1), velocity=lambda t: (0, 0, -v_die(t)), mu=0.0,
+                  ghosts=ghosts)  # fmt: skip
     sim = ws.Simulation(ws.Scene(body, ws.Material.copper(), dies=[bottom, top]), ws.SolverSettings(device=device))
     end = ramp + (stroke - u_die(ramp)) / speed
     forces = []
@@ -75,7 +78,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--dx", type=float, default=4e-3, help="particle spacing [m]")
     p.add_argument("--stroke", type=float, default=3e-3, help="die stroke [m]")
     p.add_argument("--speed", type=float, default=10.0, help="die speed [m/s] (time scale 100)")
-    p.add_argument("--layouts", nargs="+", default=["node", "cell"], choices=["node", "cell"])
+    p.add_argument("--layouts", nargs="+", default=["node", "cell"], choices=["node", "cell", "ghost"])
     p.add_argument("--out", type=Path, default=Path("results/die_face_layers"))
     args = p.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)

@@ -38,6 +38,13 @@ class FlatDie:
         mu: Coulomb friction coefficient [-]; 0 frictionless, ``math.inf`` sticking.
         friction_factor: Tresca friction factor m in [0, 1]: shear stress m k at the die with
             k = sigma_y / sqrt(3) of the particle's current yield stress; 0 (default) uses Coulomb.
+        ghosts: Model the die by mirror ghosts instead of kinematic contact: the particles near the
+            face see their mirror images across it (reflected stress, velocity mirrored about the
+            die's), so their kernel sums have full support at the loaded face, as at a symmetry
+            plane. The face must be normal to x, y or z, the die must move along its normal, and
+            the contact is frictionless and bonded (no lift-off); the body's first particle layer
+            belongs dx/2 from the face (a cell-centred lattice). The die force is the sum of the
+            pair forces across the face.
     """
 
     name: str
@@ -46,6 +53,7 @@ class FlatDie:
     velocity: Sequence[float] | Callable[[float], Sequence[float]] = (0.0, 0.0, 0.0)
     mu: float = 0.0
     friction_factor: float = 0.0
+    ghosts: bool = False
 
     def __post_init__(self) -> None:
         _check_friction(self.name, self.mu, self.friction_factor)
@@ -56,11 +64,29 @@ class FlatDie:
         self.point = np.asarray(self.point, dtype=float)
         if self.point.shape != (3,):
             raise InputError(f"die '{self.name}': point must be 3 numbers [m].")
+        if self.ghosts:
+            if np.count_nonzero(np.abs(self.normal) > 1e-12) != 1:
+                raise InputError(f"die '{self.name}': a ghost die's normal must be along x, y or z, not {self.normal}.")
+            if self.mu != 0.0 or self.friction_factor != 0.0:
+                raise InputError(
+                    f"die '{self.name}': ghost dies are frictionless (mirror images slide freely); use ghosts=False "
+                    "(kinematic contact) for friction."
+                )
         self.velocity_at(0.0)
+
+    @property
+    def ghost_axis(self) -> tuple[int, bool]:
+        """(axis index, upper) of a ghost die: the face x_axis = point[axis]; upper if the die lies above the
+        workpiece along the axis (normal pointing to -axis)."""
+        i = int(np.argmax(np.abs(self.normal)))
+        return i, bool(self.normal[i] < 0)
 
     def velocity_at(self, t: float) -> np.ndarray:
         """Die velocity [m/s] at time t [s]."""
-        return _velocity(self.name, self.velocity, t)
+        v = _velocity(self.name, self.velocity, t)
+        if self.ghosts and np.linalg.norm(v - (v @ self.normal) * self.normal) > 1e-12 * max(np.linalg.norm(v), 1e-30):
+            raise InputError(f"die '{self.name}': a ghost die must move along its normal; at t = {t:g} s v = {v} m/s.")
+        return v
 
     def distance(self, x: np.ndarray, point: np.ndarray | None = None) -> np.ndarray:
         """Signed distance of points x (N, 3) [m] from the face, positive on the workpiece side."""

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from kernels.mirror import INDEX_BITS, MAX_PARTICLES
 from warp_sph.stepper import Simulation
 
 
@@ -11,10 +12,13 @@ def _neighbour_positions(sim: Simulation, x: np.ndarray) -> tuple[np.ndarray, np
     """Neighbour indices, their positions [m] (mirror images reflected) and the validity mask."""
     raw = sim.neighbours.numpy()
     count = sim.count.numpy()
-    nbr = raw & 0x0FFFFFFF
-    code = (raw >> 28) & 7
+    nbr = raw & (MAX_PARTICLES - 1)
+    code = (raw >> INDEX_BITS) & 7  # reflected axes
+    upper = (raw >> (INDEX_BITS + 3)) & 7  # of those, the ones reflected across their upper plane
     signs = np.stack([1 - 2 * ((code >> k) & 1) for k in range(3)], axis=-1).astype(float)
-    offset = np.array(sim.mirror_planes.offset, dtype=float)
+    lo = np.array(sim.mirror_planes.offset, dtype=float)
+    hi = np.array(sim.mirror_planes.offset_hi, dtype=float)
+    offset = np.where(np.stack([(upper >> k) & 1 for k in range(3)], axis=-1) == 1, hi, lo)
     xb = signs * x[nbr] + (1.0 - signs) * offset
     valid = np.arange(raw.shape[1])[None, :] < count[:, None]
     return nbr, xb, valid

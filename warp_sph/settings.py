@@ -62,9 +62,7 @@ class SolverSettings:
         if not (self.mass_scaling >= 1.0 and math.isfinite(self.mass_scaling)):
             raise InputError(f"mass_scaling = {self.mass_scaling} must be >= 1 (1: physical density).")
         if not (0.0 <= self.cfl_length_floor <= 1.0):
-            raise InputError(
-                f"cfl_length_floor = {self.cfl_length_floor} must lie in [0, 1] (of dx; 0: P-30)."
-            )
+            raise InputError(f"cfl_length_floor = {self.cfl_length_floor} must lie in [0, 1] (of dx; 0: P-30).")
         if not (0.5 <= self.h_over_dx <= 4.0):
             raise InputError(f"h_over_dx = {self.h_over_dx} is outside [0.5, 4]: the method is tuned for 1.3.")
         if not (0.0 < self.cfl <= 1.0):

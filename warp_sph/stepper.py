@@ -130,6 +130,8 @@ class Simulation:
         if self.settings.mass_scaling != 1.0:  # quasi-static mass scaling: the density the dynamics see
             mat = dataclasses.replace(mat, rho0=mat.rho0 * self.settings.mass_scaling)
         self.n = body.count
+        if self.n > mirror.MAX_PARTICLES:
+            raise InputError(f"{self.n} particles: at most {mirror.MAX_PARTICLES} (the neighbour lists' index bits).")
         self.dx = body.dx
         self.h = self.settings.h_over_dx * body.dx
         self.support = 2.0 * self.h
@@ -186,6 +188,8 @@ class Simulation:
         self._partial_sca = wp.zeros(self.n_chunks, dtype=wp.float64, device=d)
         self.die_points = [np.array(dd.point, dtype=float) for dd in scene.dies]
         self.die_force = [wp.zeros(self.n, dtype=wp.vec3d, device=d) for _ in scene.dies]
+        self._ghost_force = {side: wp.zeros(self.n, dtype=wp.vec3d, device=d) for side in ("lo", "hi")}
+        self._ghost_power = wp.zeros(self.n, dtype=wp.float64, device=d)
         self.contact_gap = 0.5 * body.dx
         self._tresca_cap = wp.zeros(self.n, dtype=wp.float64, device=d)
         self._die_structs = [self._die_struct(die) for die in scene.dies]
@@ -259,8 +263,66 @@ class Simulation:
         """Symmetry planes handled by mirror images (all of them unless the body has plane layers)."""
         mp = mirror.MirrorPlanes()
         mp.offset = wp.vec3d(0.0, 0.0, 0.0)
+        mp.offset_hi = wp.vec3d(0.0, 0.0, 0.0)
+        mp.velocity = wp.vec3d(0.0, 0.0, 0.0)
+        mp.velocity_hi = wp.vec3d(0.0, 0.0, 0.0)
         mp.axes = 0
+        mp.axes_hi = 0
+        mp.dies = 0
         self.mirror_planes = mp
+        planes = self._mirror_symmetry_planes(mp)
+        self._build_ghost_dies(mp)
+        return planes
+
+    def _build_ghost_dies(self, mp) -> None:
+        """Flat dies with ``ghosts``: mirror planes that move with the die (at most one below and one above)."""
+        self._ghost_dies: dict[str, int] = {}  # "lo"/"hi" -> die index
+        x0 = self.scene.body.positions
+        for k, die in enumerate(self.scene.dies):
+            if not getattr(die, "ghosts", False):
+                continue
+            i, upper = die.ghost_axis
+            side = "hi" if upper else "lo"
+            if side in self._ghost_dies:
+                raise InputError(
+                    f"ghost dies '{self.scene.dies[self._ghost_dies[side]].name}' and '{die.name}' both lie on the "
+                    f"{'upper' if upper else 'lower'} side: one ghost die below and one above the body at most."
+                )
+            if (mp.axes if not upper else mp.axes_hi) & (1 << i):
+                raise InputError(f"ghost die '{die.name}' lies on the axis of a symmetry plane: use kinematic contact.")
+            gap = die.distance(x0)
+            if gap.min() < 0.25 * self.dx:
+                raise InputError(
+                    f"ghost die '{die.name}': particles come {gap.min():.3e} m from its face; the first layer belongs "
+                    f"dx/2 = {0.5 * self.dx:.3e} m from it (a cell-centred lattice)."
+                )
+            self._ghost_dies[side] = k
+            if upper:
+                mp.axes_hi |= 1 << i
+                mp.dies |= 1 << (3 + i)
+            else:
+                mp.axes |= 1 << i
+                mp.dies |= 1 << i
+        self._place_ghost_dies([np.asarray(d.point, dtype=float) for d in self.scene.dies], 0.0)
+
+    def _place_ghost_dies(self, die_points: list[np.ndarray], t: float) -> None:
+        """Plane offsets of the ghost dies at their positions ``die_points`` [m], velocities at time t [s]."""
+        mp = self.mirror_planes
+        for side, k in self._ghost_dies.items():
+            die = self.scene.dies[k]
+            i, _ = die.ghost_axis
+            vel = float(die.velocity_at(t)[i])
+            if side == "hi":
+                off, v = list(mp.offset_hi), list(mp.velocity_hi)
+                off[i], v[i] = float(die_points[k][i]), vel
+                mp.offset_hi, mp.velocity_hi = wp.vec3d(*off), wp.vec3d(*v)
+            else:
+                off, v = list(mp.offset), list(mp.velocity)
+                off[i], v[i] = float(die_points[k][i]), vel
+                mp.offset, mp.velocity = wp.vec3d(*off), wp.vec3d(*v)
+
+    def _mirror_symmetry_planes(self, mp) -> list:
+        """The symmetry planes as mirror planes (the lower plane of their axis); returns those that are not."""
         if self.scene.body.plane_layer:
             return self.scene.planes
         offset = [0.0, 0.0, 0.0]
@@ -339,6 +401,8 @@ class Simulation:
         """Advance one time step (METHOD.md §4)."""
         phase = self._phase
         with phase("neighbours"):
+            if self._ghost_dies:
+                self._place_ghost_dies(self.die_points, self.t)  # the ghost planes of the reference at t_n
             if not self.ensure_neighbours():  # §1: the reference configuration is the one at t_n
                 self._current_time_step()  # reference kept (reference_interval > 1)
         self.state.reaction.zero_()
@@ -348,12 +412,16 @@ class Simulation:
         die_n = [p.copy() for p in self.die_points]
         die_stage = [p.copy() for p in self.die_points]
         for A, B, W, t_eval, t_out in SSP_RK3:
+            if self._ghost_dies:
+                self._place_ghost_dies(die_n, self.t + t_eval * dt)  # planes of t_n (the reference), stage velocity
             with phase("stress"):
                 self._stress()  # §5: constitutive update from the history frozen at t_n
             with phase("gradients"):
                 self._gradients()  # P-17/P-19: grad v, grad p
             with phase("rates"):
                 self._rates()  # P-18, P-20, P-21 with D^p, D^j
+                if self._ghost_dies:
+                    self._ghost_die_forces(W)  # flat dies by mirror ghosts (§6, the ghost alternative)
             if self.settings.angular_momentum_projection:
                 with phase("angular"):
                     self._project_angular_momentum()  # §3
@@ -478,9 +546,21 @@ class Simulation:
             dim=self.n,
             inputs=[s.X, s.V, s.J, s.L, self.neighbours, self.count, self.mirror_planes, self.h, self.waves, self.stab,
                     s.v, s.P, s.p, s.grad_v, s.grad_p, s.f, s.h],
-            outputs=[s.force, s.upwind_force, s.dh_dt, s.dj_dt, s.dissipation_rate],
+            outputs=[s.force, s.upwind_force, s.dh_dt, s.dj_dt, s.dissipation_rate,
+                     self._ghost_force["lo"], self._ghost_force["hi"], self._ghost_power],
             device=self.device,
         )  # fmt: skip
+
+    def _ghost_die_forces(self, W: float) -> None:
+        """Ghost dies after a stage: their forces and work, weighted by the stage's share W of the step."""
+        for n, (side, k) in enumerate(self._ghost_dies.items()):
+            wp.launch(
+                contact.ghost_die_update,
+                dim=self.n,
+                inputs=[W, W * self.info.dt if n == 0 else 0.0, self._ghost_force[side], self._ghost_power],
+                outputs=[self.die_force[k], self.state.die_work],
+                device=self.device,
+            )
 
     def _project_angular_momentum(self) -> None:
         s, a, d = self.state, self._ang, self.device
@@ -544,6 +624,8 @@ class Simulation:
         s = self.state
         weight_over_b = weight_over_bdt * self.info.dt
         for k, die in enumerate(self.scene.dies):
+            if getattr(die, "ghosts", False):
+                continue  # its force comes from the pair terms across the face (_ghost_die_forces)
             dd = self._die_structs[k]
             if isinstance(die, MeshDie):
                 dd.offset = wp.vec3d(*die_points[k])

@@ -1,0 +1,91 @@
+"""Flat dies by mirror ghosts (FlatDie(ghosts=True), METHOD.md §6 the ghost alternative)."""
+
+import numpy as np
+import pytest
+
+import warp_sph as ws
+from tests.test_compression import analytic_force
+from warp_sph.dies import FlatDie
+from warp_sph.runner import smoothstep_ramp
+
+
+def test_body_moving_with_a_ghost_die_does_not_deform(copper):
+    """Galilean invariance: the images of a body translating with the die move with it (v' = -v + 2w)."""
+    body = ws.box((0, 0, 0), (4e-3, 4e-3, 4e-3), 1e-3)
+    w = -10.0
+    top = FlatDie("top", point=(0, 0, 4e-3), normal=(0, 0, -1), velocity=(0, 0, w), ghosts=True)
+    v0 = np.zeros((body.count, 3))
+    v0[:, 2] = w
+    sim = ws.Simulation(ws.Scene(body, copper, dies=[top], initial_velocity=v0))
+    sim.run(steps=3)
+    assert np.abs(sim.state.grad_v.numpy()).max() == 0.0
+    assert np.abs(sim.state.v_n.numpy()[:, 2] - w).max() == 0.0
+    assert np.abs(sim.die_reaction("top")).max() == 0.0
+
+
+def test_fixed_ghost_die_is_a_symmetry_plane(copper):
+    """A ghost die at rest gives the same motion as a mirror symmetry plane in its place."""
+
+    def run(die: bool) -> np.ndarray:
+        body = ws.box((0, 0, 0), (4e-3, 4e-3, 4e-3), 1e-3, symmetry=[] if die else [("z", 0.0)])
+        v0 = np.zeros((body.count, 3))
+        v0[:, 2] = -5.0 * np.sin(np.pi * body.positions[:, 0] / 4e-3)
+        dies = [FlatDie("floor", point=(0, 0, 0), normal=(0, 0, 1), ghosts=True)] if die else []
+        sim = ws.Simulation(ws.Scene(body, copper, dies=dies, initial_velocity=v0))
+        sim.run(steps=20)
+        return sim.positions()
+
+    np.testing.assert_allclose(run(True), run(False), rtol=0, atol=1e-15)
+
+
+def test_frictionless_upsetting_with_a_ghost_die():
+    """One eighth of a 10 mm cube (mirror planes x, y, z = 0), a cell-centred lattice, the top die a moving
+    ghost plane at the face: the force follows F = k(e) A0 H0/h within 1% to 30% height reduction, every
+    layer carries the homogeneous plastic strain within 2%, and the energy ledger closes within 1%."""
+    mat = ws.Material.copper()
+    dx, W, H = 1e-3, 5e-3, 5e-3
+    body = ws.box((0, 0, 0), (W, W, H), dx, symmetry=[("x", 0.0), ("y", 0.0), ("z", 0.0)])
+    speed, ramp = 10.0, 20e-6
+    v_die, u_die = smoothstep_ramp(speed, ramp)
+    top = FlatDie("top", point=(0, 0, H), normal=(0, 0, -1), velocity=lambda t: (0, 0, -v_die(t)), ghosts=True)
+    sim = ws.Simulation(ws.Scene(body, mat, dies=[top]), ws.SolverSettings(volume_dissipation=False))
+    ratio, force = [], []
+
+    def record(s):
+        ratio.append(1 - u_die(s.t) / H)
+        force.append(4 * s.die_reaction("top")[2])
+
+    sim.run(end_time=ramp + (0.3 * H - u_die(ramp)) / speed, callback=record, every=10)
+    ratio, force = np.array(ratio), np.array(force)
+    ref = analytic_force(ratio, (2 * W) ** 2, mat)
+    window = (ratio < 0.96) & (ratio >= 0.7)
+    err = np.abs(force[window] / ref[window] - 1)
+    print(f"ghost-die upsetting: max force error {err.max():.3%} for H/H0 in [0.7, 0.96]")
+    assert ratio.min() < 0.701 and err.max() < 0.01, f"max force error {err.max():.2%}"
+    peeq, z0 = sim.fields()["peeq"], body.positions[:, 2]
+    e = np.log(1 / ratio[-1]) - 0.01  # less the elastic part and the last record's lag
+    for z in np.unique(z0):
+        assert abs(peeq[z0 == z].mean() / e - 1) < 0.02, f"layer z0 = {z}: PEEQ {peeq[z0 == z].mean():.4f}"
+    en = sim.energies()
+    assert abs(en["balance_error"]) < 0.01 * en["external"], f"balance {en['balance_error'] / en['external']:.2%}"
+    assert sim.positions()[:, 2].max() < H - u_die(sim.t), "no particle beyond the die face"
+
+
+@pytest.mark.parametrize(
+    "kwargs,message",
+    [
+        ({"normal": (0, 1, 1)}, "along x, y or z"),
+        ({"normal": (0, 0, -1), "mu": 0.1}, "frictionless"),
+        ({"normal": (0, 0, -1), "velocity": (1.0, 0, 0)}, "along its normal"),
+    ],
+)
+def test_bad_ghost_dies_are_refused(kwargs, message):
+    with pytest.raises(ws.InputError, match=message):
+        FlatDie("top", point=(0, 0, 4e-3), ghosts=True, **kwargs)
+
+
+def test_ghost_die_too_close_is_refused(copper):
+    body = ws.box((0, 0, 0), (4e-3, 4e-3, 4e-3), 1e-3)  # top layer at 3.5 mm
+    die = FlatDie("top", point=(0, 0, 3.6e-3), normal=(0, 0, -1), ghosts=True)
+    with pytest.raises(ws.InputError, match="dx/2"):
+        ws.Simulation(ws.Scene(body, copper, dies=[die]))
