@@ -53,9 +53,9 @@ E)  # Taylor bar at 4, 8, 16 particles across the radius (histories and summarie
   done ;;
 F)  # session 3, after the mirror-image fix: plate (ghost dies, frictionless) full stroke at dx = 2 mm, Taylor x3,
     # necking r0/8, r0/16, r0/12 at time scale 10; the plate with friction (contact, P-30 floor 0.5)
-  timeout 150 python scenes/plate_forging.py --device cuda:0 --dx 2e-3 --time-scale 100 --mu 0 --ghost-dies --frames 0 \
-    --quiet --out "$OUT/plate_dx2_ghost_mu0" 2>&1 | q | tee -a "$OUT/plate.log"
-  rm -f "$OUT/plate_dx2_ghost_mu0/checkpoint.npz"
+  timeout 200 python scenes/plate_forging.py --device cuda:0 --dx 2e-3 --time-scale 30 --mu 0 --ghost-dies --frames 0 \
+    --quiet --out "$OUT/plate_dx2_ghost_mu0_ts30" 2>&1 | q | tee -a "$OUT/plate.log"
+  rm -f "$OUT/plate_dx2_ghost_mu0_ts30/checkpoint.npz"
   bash "$0" E
   for n in 8 16 12; do
     left=$((585 - SECONDS)); [ $left -lt 60 ] && break
