@@ -51,24 +51,22 @@ E)  # Taylor bar at 4, 8, 16 particles across the radius (histories and summarie
       --no-snapshots --quiet --out "$OUT/taylor_n$n" 2>&1 | q | tee -a "$OUT/taylor.log"
     rm -f "$OUT/taylor_n$n/checkpoint.npz"
   done ;;
-F)  # session 3, after the mirror-image fix: plate (ghost dies, frictionless) full stroke at dx = 2 mm, Taylor x3,
-    # necking r0/8, r0/16, r0/12 at time scale 10; the plate with friction (contact, P-30 floor 0.5)
+F)  # session 3, after the mirror-image fix: plate with ghost dies at dx = 2 mm (mu 0 at time scale 30, mu 0.1 and
+    # 0.3 at 100), the Taylor bar x3, the necking bar r0/16 and r0/12 at time scale 10 (histories and summaries only)
   timeout 200 python scenes/plate_forging.py --device cuda:0 --dx 2e-3 --time-scale 30 --mu 0 --ghost-dies --frames 0 \
     --quiet --out "$OUT/plate_dx2_ghost_mu0_ts30" 2>&1 | q | tee -a "$OUT/plate.log"
-  rm -f "$OUT/plate_dx2_ghost_mu0_ts30/checkpoint.npz"
   bash "$0" E
-  for n in 8 16 12; do
+  for mu in 0.1 0.3; do
+    left=$((585 - SECONDS)); [ $left -lt 30 ] && break
+    timeout $((left < 90 ? left : 90)) python scenes/plate_forging.py --device cuda:0 --dx 2e-3 --time-scale 100 --mu $mu \
+      --ghost-dies --frames 0 --quiet --out "$OUT/plate_dx2_ghost_mu$mu" 2>&1 | q | tee -a "$OUT/plate.log"
+  done
+  for n in 16 12; do
     left=$((585 - SECONDS)); [ $left -lt 60 ] && break
     timeout $left python scenes/necking_bar.py --device cuda:0 --dx $(python -c "print(6.413e-3/$n)") --time-scale 10 \
       --frames 0 --quiet --out "$OUT/necking_n$n" 2>&1 | q | tee -a "$OUT/necking.log"
-    rm -f "$OUT/necking_n$n/checkpoint.npz"
   done
-  for mu in 0.1 0.3; do
-    left=$((585 - SECONDS)); [ $left -lt 30 ] && break
-    timeout $left python scenes/plate_forging.py --device cuda:0 --dx 2e-3 --time-scale 100 --mu $mu --cfl-floor 0.5 \
-      --frames 0 --quiet --out "$OUT/plate_dx2_mu$mu" 2>&1 | q | tee -a "$OUT/plate.log"
-    rm -f "$OUT/plate_dx2_mu$mu/checkpoint.npz"
-  done ;;
+  rm -f "$OUT"/*/checkpoint.npz ;;
 G)  # session 3: the plate (ghost dies, frictionless) at dx = 1.33 mm; the hub dies at dx = 1 mm (P-30 floor 0.5 dx)
   timeout 300 python scenes/plate_forging.py --device cuda:0 --dx 1.333e-3 --time-scale 100 --mu 0 --ghost-dies \
     --frames 0 --quiet --out "$OUT/plate_dx1.33_ghost_mu0" 2>&1 | q | tee -a "$OUT/plate.log"

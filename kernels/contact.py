@@ -240,3 +240,38 @@ def ghost_die_update(
     a = wp.tid()
     die_force[a] = die_force[a] - weight * ghost_force[a]
     work[a] = work[a] + weight_dt * ghost_power[a]
+
+
+@wp.kernel
+def ghost_die_friction(
+    die: PlaneDie,
+    weight_over_bdt: wp.float64,
+    weight_over_b: wp.float64,
+    bdt: wp.float64,
+    mass: wp.array(dtype=wp.float64),
+    ghost_force: wp.array(dtype=wp.vec3d),
+    v_n: wp.array(dtype=wp.vec3d),
+    v: wp.array(dtype=wp.vec3d),
+    die_force: wp.array(dtype=wp.vec3d),
+    work: wp.array(dtype=wp.float64),
+    dissipation: wp.array(dtype=wp.float64),
+):
+    """Coulomb friction of a ghost die (the ghosts themselves slide freely): a particle pressed onto the die
+    by its ghost force f_n = f_ghost . n > 0 has its velocity relative to the die along the face reduced by at
+    most mu f_n B dt / m_a (stopped if less: sticking). Force, work and dissipation as in :func:`die_contact`."""
+    a = wp.tid()
+    fn = wp.dot(ghost_force[a], die.normal)
+    if fn > wp.float64(0.0):
+        va = v[a]
+        rel = va - die.velocity
+        vt = rel - wp.dot(rel, die.normal) * die.normal
+        vt_norm = wp.length(vt)
+        if vt_norm > wp.float64(0.0):
+            cap = die.mu * fn * bdt / mass[a]
+            dv = -(wp.min(vt_norm, cap) / vt_norm) * vt
+            v_new = va + dv
+            v[a] = v_new
+            die_force[a] = die_force[a] - (weight_over_bdt * mass[a]) * dv
+            impulse = (weight_over_b * mass[a]) * dv
+            work[a] = work[a] + wp.dot(impulse, die.velocity)
+            dissipation[a] = dissipation[a] + wp.dot(impulse, die.velocity - wp.float64(0.5) * (v_n[a] + v_new))

@@ -67,8 +67,8 @@ def parser():
     p.add_argument(
         "--ghost-dies",
         action="store_true",
-        help="frictionless dies by mirror ghosts (full kernel support at the faces; a cell-centred disc) instead of "
-        "kinematic contact with a particle layer on each face; needs --mu 0",
+        help="dies by mirror ghosts (full kernel support at the faces; a cell-centred disc; Coulomb --mu on the "
+        "particles the ghosts press on the faces) instead of kinematic contact with a particle layer on each face",
     )
     return p
 
@@ -84,8 +84,8 @@ def build(args):
     v_die, u_die = smoothstep_ramp(speed, ramp)
     full_time = ramp + (args.stroke - u_die(ramp)) / speed
     if args.ghost_dies:  # a cell-centred disc (first layers dx/2 inside the faces), the ghost dies at the faces
-        if args.mu != 0 or args.friction_factor != 0:
-            raise InputError("--ghost-dies are frictionless: pass --mu 0 (kinematic contact carries friction).")
+        if args.friction_factor != 0:
+            raise InputError("--ghost-dies take Coulomb friction (--mu) only, not --friction-factor.")
         body = ws.cylinder(R0, (0.0, H0), args.dx, sector="quarter")
         gap = 0.0
     else:  # particle layers on both die faces (half volume), the dies dx/2 beyond them (METHOD.md §6 gap)

@@ -75,7 +75,7 @@ def test_frictionless_upsetting_with_a_ghost_die():
     "kwargs,message",
     [
         ({"normal": (0, 1, 1)}, "along x, y or z"),
-        ({"normal": (0, 0, -1), "mu": 0.1}, "frictionless"),
+        ({"normal": (0, 0, -1), "friction_factor": 0.5}, "Coulomb friction"),
         ({"normal": (0, 0, -1), "velocity": (1.0, 0, 0)}, "along its normal"),
     ],
 )
@@ -89,3 +89,28 @@ def test_ghost_die_too_close_is_refused(copper):
     die = FlatDie("top", point=(0, 0, 3.6e-3), normal=(0, 0, -1), ghosts=True)
     with pytest.raises(ws.InputError, match="dx/2"):
         ws.Simulation(ws.Scene(body, copper, dies=[die]))
+
+
+def test_coulomb_friction_on_a_ghost_die_raises_the_load_and_closes_the_ledger():
+    """The same cube upset by 10% with mu = 0.3 on the ghost die: the top layer spreads less than without
+    friction, the load is higher (the friction hill), friction dissipates, and the ledger still closes."""
+    mat = ws.Material.copper()
+    dx, W, H = 1e-3, 5e-3, 5e-3
+
+    def upset(mu: float):
+        body = ws.box((0, 0, 0), (W, W, H), dx, symmetry=[("x", 0.0), ("y", 0.0), ("z", 0.0)])
+        v_die, u_die = smoothstep_ramp(10.0, 20e-6)
+        top = FlatDie("top", (0, 0, H), (0, 0, -1), velocity=lambda t: (0, 0, -v_die(t)), mu=mu, ghosts=True)
+        sim = ws.Simulation(ws.Scene(body, mat, dies=[top]), ws.SolverSettings(volume_dissipation=False))
+        sim.run(end_time=20e-6 + (0.1 * H - u_die(20e-6)) / 10.0)
+        top_layer = body.positions[:, 2] > H - dx
+        spread = sim.positions()[top_layer, 0].max()
+        return sim, 4 * sim.die_reaction("top")[2], spread
+
+    free, f_free, spread_free = upset(0.0)
+    fric, f_fric, spread_fric = upset(0.3)
+    assert spread_fric < spread_free - 0.05 * dx, (spread_fric, spread_free)
+    assert f_fric > 1.01 * f_free, (f_fric, f_free)
+    e = fric.energies()
+    assert e["contact_dissipation"] > 0.005 * e["external"]
+    assert abs(e["balance_error"]) < 0.01 * e["external"], f"balance {e['balance_error'] / e['external']:.2%}"

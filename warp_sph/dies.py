@@ -42,9 +42,10 @@ class FlatDie:
             face see their mirror images across it (reflected stress, velocity mirrored about the
             die's), so their kernel sums have full support at the loaded face, as at a symmetry
             plane. The face must be normal to x, y or z, the die must move along its normal, and
-            the contact is frictionless and bonded (no lift-off); the body's first particle layer
-            belongs dx/2 from the face (a cell-centred lattice). The die force is the sum of the
-            pair forces across the face.
+            the contact is bonded (no lift-off); Coulomb friction ``mu`` acts on the particles the
+            ghosts press onto the face (up to mu times their ghost normal force). The body's first
+            particle layer belongs dx/2 from the face (a cell-centred lattice). The die force is
+            the sum of the pair forces across the face (and of the friction).
     """
 
     name: str
@@ -67,10 +68,10 @@ class FlatDie:
         if self.ghosts:
             if np.count_nonzero(np.abs(self.normal) > 1e-12) != 1:
                 raise InputError(f"die '{self.name}': a ghost die's normal must be along x, y or z, not {self.normal}.")
-            if self.mu != 0.0 or self.friction_factor != 0.0:
+            if self.friction_factor != 0.0:
                 raise InputError(
-                    f"die '{self.name}': ghost dies are frictionless (mirror images slide freely); use ghosts=False "
-                    "(kinematic contact) for friction."
+                    f"die '{self.name}': ghost dies take Coulomb friction (mu) only; use ghosts=False (kinematic "
+                    "contact) for a Tresca friction factor."
                 )
         self.velocity_at(0.0)
 
