@@ -11,18 +11,20 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scenes"))
 import plate_forging  # noqa: E402
 
 
-@pytest.mark.slow  # about 6 minutes on one CPU core; at dx = 8 mm (4 layers) the load dips at 10-13 mm
 def test_coarse_plate_forging_full_stroke(tmp_path):
-    dx = 5e-3
+    """Ghost dies (full kernel support at the faces), mu = 0.1, dx = 6.4 mm (5 layers), time scale 50: about 3-4 minutes."""
+    dx = 6.4e-3
     args = plate_forging.parser().parse_args(
-        ["--dx", str(dx), "--time-scale", "100", "--out", str(tmp_path), "--frames", "2", "--quiet"]
+        ["--dx", str(dx), "--time-scale", "50", "--ghost-dies", "--out", str(tmp_path), "--frames", "2", "--quiet"]
     )
     sim, end_time, row = plate_forging.build(args)
     hist = plate_forging.run_scene(sim, tmp_path, end_time, row, plate_forging.COLUMNS, frames=2, quiet=True)
     assert hist["stroke"][-1] > 0.0199, "the full 20 mm stroke"
     after_yield = hist["stroke"] > 1e-3
     # after the start-up (the die reaches its speed over the first 0.8 mm) the load rises steadily
-    samples = np.interp(np.arange(2e-3, 20.01e-3, 1e-3), hist["stroke"], hist["die_force"])
+    # (means over 1 mm windows of stroke: the instantaneous load rings with the elastic wave through the height)
+    centres = np.arange(2.5e-3, 19.6e-3, 1e-3)
+    samples = np.array([hist["die_force"][np.abs(hist["stroke"] - c) <= 0.5e-3].mean() for c in centres])
     assert np.all(np.diff(samples) > 0), f"die force not monotone after yield: {np.round(samples / 1e6, 2)} MN"
     z = sim.state.X.numpy()[:, 2]
     top_face = sim.die_points[1][2]
