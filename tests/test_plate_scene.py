@@ -11,7 +11,7 @@ import plate_forging  # noqa: E402
 
 
 def test_coarse_plate_forging_full_stroke(tmp_path):
-    """Ghost dies (full kernel support at the faces), mu = 0.1, dx = 6.4 mm (5 layers), time scale 50: about 3-4 minutes."""
+    """Ghost dies (full kernel support at the faces), mu = 0.1, dx = 6.4 mm (5 layers), time scale 50: ~4 min."""
     dx = 6.4e-3
     args = plate_forging.parser().parse_args(
         ["--dx", str(dx), "--time-scale", "50", "--ghost-dies", "--out", str(tmp_path), "--frames", "2", "--quiet"]
