@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # GPU batches (each fits one device call of 600 s). Run after sourcing .gpu/b/install.sh, or with
-# PYTHONPATH=/tmp/wsph/site:$PWD on a warm machine.  Usage: bash bench/gpu_batch.sh A|B|C|D|E|F|G
+# PYTHONPATH=/tmp/wsph/site:$PWD on a warm machine.  Usage: bash bench/gpu_batch.sh A|B|C|D|E|F|G|H
 # Every piece has its own timeout and writes into $OUT as it goes, so a cut-off call still returns data.
 set -o pipefail
 export PYTHONUNBUFFERED=1
@@ -74,4 +74,9 @@ G)  # session 3: the plate (ghost dies, frictionless) at dx = 1.33 mm; the hub d
   left=$((585 - SECONDS)); [ $left -gt 30 ] && timeout $left python scenes/complex_die_forging.py --device cuda:0 --dx 1e-3 \
     --time-scale 100 --cfl-floor 0.5 --frames 0 --no-snapshots --quiet --out "$OUT/hub_dx1mm" 2>&1 | q | tee -a "$OUT/hub.log"
   rm -f "$OUT/hub_dx1mm/checkpoint.npz" ;;
+H)  # a short call: the Taylor bar x3, then the ghost-die plate (frictionless, dx = 2 mm, time scale 100)
+  bash "$0" E
+  left=$((175 - SECONDS)); [ $left -gt 20 ] && timeout $left python scenes/plate_forging.py --device cuda:0 --dx 2e-3 \
+    --time-scale 100 --mu 0 --ghost-dies --frames 0 --quiet --out "$OUT/plate_dx2_ghost_mu0" 2>&1 | q | tee -a "$OUT/plate.log"
+  rm -f "$OUT"/*/checkpoint.npz ;;
 esac
