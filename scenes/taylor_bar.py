@@ -77,11 +77,12 @@ def parser():
     p.add_argument("--h-over-dx", type=float, default=1.3, help="smoothing length over particle spacing")
     p.add_argument(
         "--face",
-        choices=["wall", "fixed"],
+        choices=["wall", "fixed", "ghost"],
         default="wall",
         help="impact face: 'wall' a rigid frictionless wall (unilateral kinematic contact, the face may lift "
         "off); 'fixed' u_z = 0 held on the particle layer of the face, radial motion free (the condition of "
-        "the FE references: Simo 1992, Foulk et al. 2021)",
+        "the FE references: Simo 1992, Foulk et al. 2021); 'ghost' the wall as a ghost die (mirror images: "
+        "full kernel support at the face, bonded and frictionless, the FE condition; a cell-centred bar)",
     )
     p.add_argument("--no-snapshots", action="store_true", help="skip the PEEQ snapshots (pyvista, offscreen)")
     return p
@@ -100,7 +101,8 @@ def build(args) -> tuple[ws.Simulation, float, Callable[[ws.Simulation], dict[st
         raise InputError(f"--dx {args.dx:g} m is too coarse for r0 = {R0:g} m: use at most {R0 / 3:.3g} m.")
     if not (args.speed > 0 and math.isfinite(args.speed)):
         raise InputError(f"--speed {args.speed} must be a positive impact speed in m/s.")
-    body = ws.cylinder(R0, (0.0, L0), args.dx, sector="quarter", node_z=[0.0])
+    ghost = args.face == "ghost"
+    body = ws.cylinder(R0, (0.0, L0), args.dx, sector="quarter", node_z=[] if ghost else [0.0])
     x0 = body.positions
     z0 = x0[:, 2]
     foot = z0 < z0.min() + 1e-6 * args.dx  # the layer on the impact face
@@ -108,6 +110,8 @@ def build(args) -> tuple[ws.Simulation, float, Callable[[ws.Simulation], dict[st
     v0[:, 2] = -args.speed
     if args.face == "wall":  # the wall dx/2 below the face layer (the contact gap): in contact from t = 0
         dies, held = [FlatDie("wall", point=(0.0, 0.0, -0.5 * args.dx), normal=(0.0, 0.0, 1.0), mu=0.0)], []
+    elif ghost:  # the first layer dx/2 above the wall, which is the bar's end face
+        dies, held = [FlatDie("wall", point=(0.0, 0.0, 0.0), normal=(0.0, 0.0, 1.0), ghosts=True)], []
     else:  # u_z = 0 on the face layer from t = 0 (its initial v_z is set to 0 by the constraint)
         dies, held = [], [ws.PrescribedVelocity("face", foot, (0.0, 0.0, 0.0), components=(False, False, True))]
     settings = ws.SolverSettings(
@@ -122,13 +126,14 @@ def build(args) -> tuple[ws.Simulation, float, Callable[[ws.Simulation], dict[st
     sim = ws.Simulation(scene, settings)
 
     r_foot0 = float(np.hypot(x0[foot, 0], x0[foot, 1]).max())
-    c_length = L0 - float(z0.max() - z0.min())  # last layer to the free end face [m]
+    # last layer to the free end face [m]; with the ghost wall the length runs from the wall (z = 0)
+    c_length = L0 - float(z0.max() - (0.0 if ghost else z0.min()))
     c_radius = R0 - r_foot0  # outermost foot particle to the outline at t = 0 [m]
     sim.taylor = {"foot": foot, "c_length": c_length, "c_radius": c_radius, "dx": args.dx}
 
     def wall_force(s: ws.Simulation) -> float:
         """Force of the full bar on the wall [N], positive pressing (over the last step)."""
-        if args.face == "wall":
+        if args.face in ("wall", "ghost"):
             return -4.0 * float(s.die_reaction("wall")[2])
         return 4.0 * float(s.reaction("face")[2])
 
@@ -140,7 +145,7 @@ def build(args) -> tuple[ws.Simulation, float, Callable[[ws.Simulation], dict[st
         return {
             "step": s.step_count,
             "time": s.t,
-            "length": float(x[:, 2].max() - x[:, 2].min()) + c_length,
+            "length": float(x[:, 2].max() - (0.0 if ghost else x[:, 2].min())) + c_length,
             "foot_radius": r + 0.5 * args.dx,
             "foot_radius_r0": r + c_radius,
             "kinetic_energy": ke,
