@@ -45,3 +45,16 @@ def test_memory_estimate_covers_the_allocations(copper):
     allocated += sim.neighbours.capacity + sim.count.capacity
     estimate = ws.stepper.estimate_device_bytes(sim.n, sim.capacity)
     assert allocated <= estimate < 1.3 * allocated + 200_000
+
+
+def test_mirror_images_reach_every_particle_within_the_support_of_a_plane(copper):
+    """Particles 1.3-2.6 dx from a mirror plane see the images of the first layers (a regression: the search
+    once queried images only for particles within half a support, leaving the second layer 71 of 80)."""
+    body = ws.box((0, 0, 0), (8e-3, 8e-3, 8e-3), 1e-3, symmetry=[("z", 0.0)])
+    sim = ws.Simulation(ws.Scene(body, copper))
+    sim.ensure_neighbours()
+    x, count = body.positions, sim.count.numpy()
+    column = (np.abs(x[:, 0] - 4.5e-3) < 1e-9) & (np.abs(x[:, 1] - 4.5e-3) < 1e-9)
+    interior = count[column & (np.abs(x[:, 2] - 4.5e-3) < 1e-9)][0]
+    for z in (0.5e-3, 1.5e-3, 2.5e-3):  # the layers within the support (2.6 dx) of the plane
+        assert count[column & (np.abs(x[:, 2] - z) < 1e-9)][0] == interior, z
