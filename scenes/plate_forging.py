@@ -6,6 +6,11 @@ x = 0 and y = 0) with the full height, on a fixed flat die; the upper die moves 
 stroke. Coulomb friction mu on both dies (default 0.1; 0 frictionless, inf sticking), or a
 Tresca friction factor m (``--friction-factor``).
 
+Dies: kinematic contact with a particle layer on each die face (default), or ``--ghost-dies``: the
+faces as moving mirror planes (full kernel support at the loaded faces, a cell-centred disc; Coulomb
+friction from the ghost normal force), which carries the full stroke without the collapse of the time
+step that the one-sided second layer causes with contact (docs/VALIDATION.md §4).
+
 Time scaling: ``--time-scale S`` multiplies the die speed by S and divides the end time by S
 (the same stroke); inertia is negligible as long as kinetic/internal energy stays small, which
 the history records (a warning is printed above 5%).
@@ -17,6 +22,7 @@ force and energies for the full disc; the balance error a fraction of the work p
 against the slab-method reference, and pressure / PEEQ snapshots at the paper's four times.
 
     python scenes/plate_forging.py --device cpu --dx 5e-3 --time-scale 100 --out results/plate
+    python scenes/plate_forging.py --device cpu --dx 4e-3 --time-scale 100 --ghost-dies --out results/plate_ghost
 """
 
 from __future__ import annotations
