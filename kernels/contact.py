@@ -180,6 +180,27 @@ def die_distance(die: MeshDie, x: wp.vec3d):  # noqa: F811 (Warp overload on the
     return sign * dist, n
 
 
+@wp.func
+def impulse_books(
+    m: wp.float64,
+    dv: wp.vec3d,
+    v_die: wp.vec3d,
+    v_n: wp.vec3d,
+    v_new: wp.vec3d,
+    weight_over_bdt: wp.float64,
+    weight_over_b: wp.float64,
+):
+    """What a die's velocity change dv of a particle of mass m [kg] books: the particle's force on the die
+    -(W/(B dt)) m dv [N], the die's work impulse . v_die [J] and the contact's dissipation
+    impulse . (v_die - (v_n + v_new)/2) [J], with impulse = (W/B) m dv (its weight in the full step)."""
+    impulse = (weight_over_b * m) * dv
+    return (
+        -(weight_over_bdt * m) * dv,
+        wp.dot(impulse, v_die),
+        wp.dot(impulse, v_die - wp.float64(0.5) * (v_n + v_new)),
+    )
+
+
 @wp.kernel
 def die_contact(
     die: Any,
@@ -216,10 +237,10 @@ def die_contact(
             v_new = va + dv
         v[a] = v_new
         x[a] = x_new
-        die_force[a] = die_force[a] - (weight_over_bdt * mass[a]) * dv
-        impulse = (weight_over_b * mass[a]) * dv
-        work[a] = work[a] + wp.dot(impulse, die.velocity)
-        dissipation[a] = dissipation[a] + wp.dot(impulse, die.velocity - wp.float64(0.5) * (v_n[a] + v_new))
+        force, w, diss = impulse_books(mass[a], dv, die.velocity, v_n[a], v_new, weight_over_bdt, weight_over_b)
+        die_force[a] = die_force[a] + force
+        work[a] = work[a] + w
+        dissipation[a] = dissipation[a] + diss
 
 
 wp.overload(die_contact, {"die": PlaneDie})
@@ -271,7 +292,7 @@ def ghost_die_friction(
             dv = -(wp.min(vt_norm, cap) / vt_norm) * vt
             v_new = va + dv
             v[a] = v_new
-            die_force[a] = die_force[a] - (weight_over_bdt * mass[a]) * dv
-            impulse = (weight_over_b * mass[a]) * dv
-            work[a] = work[a] + wp.dot(impulse, die.velocity)
-            dissipation[a] = dissipation[a] + wp.dot(impulse, die.velocity - wp.float64(0.5) * (v_n[a] + v_new))
+            force, w, diss = impulse_books(mass[a], dv, die.velocity, v_n[a], v_new, weight_over_bdt, weight_over_b)
+            die_force[a] = die_force[a] + force
+            work[a] = work[a] + w
+            dissipation[a] = dissipation[a] + diss
