@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # GPU batches (each fits one device call of 600 s). Run after sourcing .gpu/b/install.sh, or with
-# PYTHONPATH=/tmp/wsph/site:$PWD on a warm machine.  Usage: bash bench/gpu_batch.sh A|B|C|D|E|F|G|H
+# PYTHONPATH=/tmp/wsph/site:$PWD on a warm machine.  Usage: bash bench/gpu_batch.sh A|B|...|J
 # Every piece has its own timeout and writes into $OUT as it goes, so a cut-off call still returns data.
 set -o pipefail
 export PYTHONUNBUFFERED=1
@@ -74,6 +74,27 @@ G)  # session 3: the plate (ghost dies, frictionless) at dx = 1.33 mm; the hub d
   left=$((585 - SECONDS)); [ $left -gt 30 ] && timeout $left python scenes/complex_die_forging.py --device cuda:0 --dx 1e-3 \
     --time-scale 100 --cfl-floor 0.5 --frames 0 --no-snapshots --quiet --out "$OUT/hub_dx1mm" 2>&1 | q | tee -a "$OUT/hub.log"
   rm -f "$OUT/hub_dx1mm/checkpoint.npz" ;;
+I)  # session 4: the ghost-die plate at dx = 2 mm (mu 0 at time scale 30; mu 0.1, 0.3 at 100), then the necking bar
+    # after the mirror-image fix: r0/16 and r0/12 at time scale 10, r0/16 at 3 (histories and summaries only)
+  timeout 200 python scenes/plate_forging.py --device cuda:0 --dx 2e-3 --time-scale 30 --mu 0 --ghost-dies --frames 0 \
+    --quiet --out "$OUT/plate_dx2_ghost_mu0_ts30" 2>&1 | q | tee -a "$OUT/plate.log"
+  for mu in 0.1 0.3; do
+    timeout 100 python scenes/plate_forging.py --device cuda:0 --dx 2e-3 --time-scale 100 --mu $mu \
+      --ghost-dies --frames 0 --quiet --out "$OUT/plate_dx2_ghost_mu$mu" 2>&1 | q | tee -a "$OUT/plate.log"
+  done
+  for spec in "16 10" "12 10" "16 3"; do set -- $spec
+    left=$((585 - SECONDS)); [ $left -lt 40 ] && break
+    timeout $left python scenes/necking_bar.py --device cuda:0 --dx $(python -c "print(6.413e-3/$1)") --time-scale $2 \
+      --frames 0 --quiet --out "$OUT/necking_n$1_ts$2" 2>&1 | q | tee -a "$OUT/necking.log"
+  done
+  rm -f "$OUT"/*/checkpoint.npz ;;
+J)  # session 4, second call: necking r0/12 at time scale 3, r0/16 at 1; the ghost-die plate at dx = 1.33 mm
+  for spec in "12 3" "16 1"; do set -- $spec
+    left=$((585 - SECONDS)); [ $left -lt 40 ] && break
+    timeout $left python scenes/necking_bar.py --device cuda:0 --dx $(python -c "print(6.413e-3/$1)") --time-scale $2 \
+      --frames 0 --quiet --out "$OUT/necking_n$1_ts$2" 2>&1 | q | tee -a "$OUT/necking.log"
+  done
+  rm -f "$OUT"/*/checkpoint.npz ;;
 H)  # a short call: the Taylor bar x3, then the ghost-die plate (frictionless, dx = 2 mm, time scale 100)
   bash "$0" E
   left=$((175 - SECONDS)); [ $left -gt 20 ] && timeout $left python scenes/plate_forging.py --device cuda:0 --dx 2e-3 \
