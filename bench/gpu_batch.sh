@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # GPU batches (each fits one device call of 600 s). Run after sourcing .gpu/b/install.sh, or with
-# PYTHONPATH=/tmp/wsph/site:$PWD on a warm machine.  Usage: bash bench/gpu_batch.sh A|B|...|J
+# PYTHONPATH=/tmp/wsph/site:$PWD on a warm machine.  Usage: bash bench/gpu_batch.sh A|B|...|L
 # Every piece has its own timeout and writes into $OUT as it goes, so a cut-off call still returns data.
 set -o pipefail
 export PYTHONUNBUFFERED=1
@@ -8,6 +8,9 @@ export WARP_CACHE_PATH=${WARP_CACHE_PATH:-/tmp/wsph/cache}   # compiled kernels 
 OUT=${OUT:-/tmp/out}
 nvidia-smi --query-gpu=name,memory.total,driver_version --format=csv > "$OUT/gpu.txt" 2>&1
 q() { grep -v "^Module\|^Warp\|^   " ; }
+# the device returns only a few files per call: pack every run folder (no checkpoints, no PNGs) into one archive
+pack() { (cd "$OUT" && ls -d */ >/dev/null 2>&1 && tar czf runs.tgz.part --exclude='*.png' --exclude='checkpoint.npz' \
+  --exclude='runs.tgz*' */ && mv runs.tgz.part runs.tgz); }
 case "$1" in
 A)  # ceilings, elasto-plastic block benchmark, necking resolution study
   timeout 60 python bench/ceilings.py --device cuda:0 2>&1 | tee "$OUT/ceilings.json"
@@ -95,6 +98,18 @@ J)  # session 4, second call: necking r0/12 at time scale 3, r0/16 at 1; the gho
       --frames 0 --quiet --out "$OUT/necking_n$1_ts$2" 2>&1 | q | tee -a "$OUT/necking.log"
   done
   rm -f "$OUT"/*/checkpoint.npz ;;
+K)  # session 4: the ghost-die plate at dx = 2 mm, frictionless at time scale 30, then mu 0.3 at time scale 100
+  timeout 400 python scenes/plate_forging.py --device cuda:0 --dx 2e-3 --time-scale 30 --mu 0 --ghost-dies --frames 0 \
+    --quiet --out "$OUT/plate_dx2_ghost_mu0_ts30" 2>&1 | q | tee -a "$OUT/plate.log"; pack
+  left=$((585 - SECONDS)); [ $left -gt 30 ] && timeout $left python scenes/plate_forging.py --device cuda:0 --dx 2e-3 \
+    --time-scale 100 --mu 0.3 --ghost-dies --frames 0 --quiet --out "$OUT/plate_dx2_ghost_mu0.3" 2>&1 | q | tee -a "$OUT/plate.log"
+  pack ;;
+L)  # session 4: the ghost-die plate at dx = 2 mm, mu 0.1 at time scale 100; the necking bar r0/16 at time scale 3
+  timeout 200 python scenes/plate_forging.py --device cuda:0 --dx 2e-3 --time-scale 100 --mu 0.1 --ghost-dies --frames 0 \
+    --quiet --out "$OUT/plate_dx2_ghost_mu0.1" 2>&1 | q | tee -a "$OUT/plate.log"; pack
+  left=$((${BUDGET:-585} - SECONDS)); [ $left -gt 30 ] && timeout $left python scenes/necking_bar.py --device cuda:0 \
+    --dx $(python -c "print(6.413e-3/16)") --time-scale 3 --frames 0 --quiet --out "$OUT/necking_n16_ts3" 2>&1 | q | tee -a "$OUT/necking.log"
+  pack ;;
 H)  # a short call: the Taylor bar x3, then the ghost-die plate (frictionless, dx = 2 mm, time scale 100)
   bash "$0" E
   left=$((175 - SECONDS)); [ $left -gt 20 ] && timeout $left python scenes/plate_forging.py --device cuda:0 --dx 2e-3 \

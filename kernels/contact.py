@@ -263,23 +263,43 @@ def ghost_die_update(
     work[a] = work[a] + weight_dt * ghost_power[a]
 
 
+@wp.func
+def friction_ratio(mu: wp.float64, m_factor: wp.float64, k: wp.float64, sigma_n: wp.float64) -> wp.float64:
+    """Friction stress over normal pressure [-] where the face pushes with pressure sigma_n [Pa] on material of
+    shear yield stress k [Pa]: Coulomb mu capped at sticking, tau = min(mu sigma_n, k) (the slab method's law),
+    or Tresca's tau = m k for a friction factor m > 0. No friction where the particle is not in compression."""
+    if sigma_n <= wp.float64(0.0):
+        return wp.float64(0.0)
+    if m_factor > wp.float64(0.0):
+        return m_factor * k / sigma_n
+    return wp.min(mu, k / sigma_n)
+
+
 @wp.kernel
 def ghost_die_friction(
     die: PlaneDie,
     weight_over_bdt: wp.float64,
     weight_over_b: wp.float64,
     bdt: wp.float64,
+    mat: MaterialParams,
     mass: wp.array(dtype=wp.float64),
     ghost_force: wp.array(dtype=wp.vec3d),
+    P: wp.array(dtype=wp.mat33d),
+    f: wp.array(dtype=wp.mat33d),
+    j: wp.array(dtype=wp.float64),
+    e_p: wp.array(dtype=wp.float64),
     v_n: wp.array(dtype=wp.vec3d),
     v: wp.array(dtype=wp.vec3d),
     die_force: wp.array(dtype=wp.vec3d),
     work: wp.array(dtype=wp.float64),
     dissipation: wp.array(dtype=wp.float64),
 ):
-    """Coulomb friction of a ghost die (the ghosts themselves slide freely): a particle pressed onto the die
-    by its ghost force f_n = f_ghost . n > 0 has its velocity relative to the die along the face reduced by at
-    most mu f_n B dt / m_a (stopped if less: sticking). Force, work and dissipation as in :func:`die_contact`."""
+    """Friction of a ghost die (the ghosts themselves slide freely): a particle pressed onto the die by its
+    ghost force f_n = f_ghost . n > 0 has its velocity relative to the die along the face reduced by at most
+    r f_n B dt / m_a (stopped if less: sticking), r = :func:`friction_ratio` of its normal pressure
+    sigma_n = -n . sigma n (sigma = P f^T / j, the Cauchy stress) and k = k(e_p) / sqrt(3). Summed over the
+    face, f_n is the die's normal load, so the friction traction is min(mu p, k) or m k.
+    Force, work and dissipation as in :func:`die_contact`."""
     a = wp.tid()
     fn = wp.dot(ghost_force[a], die.normal)
     if fn > wp.float64(0.0):
@@ -288,7 +308,9 @@ def ghost_die_friction(
         vt = rel - wp.dot(rel, die.normal) * die.normal
         vt_norm = wp.length(vt)
         if vt_norm > wp.float64(0.0):
-            cap = die.mu * fn * bdt / mass[a]
+            sigma_n = -wp.dot(die.normal, P[a] * (wp.transpose(f[a]) * die.normal)) / j[a]
+            k = yield_stress(e_p[a], mat) / wp.sqrt(wp.float64(3.0))
+            cap = friction_ratio(die.mu, die.friction_factor, k, sigma_n) * fn * bdt / mass[a]
             dv = -(wp.min(vt_norm, cap) / vt_norm) * vt
             v_new = va + dv
             v[a] = v_new

@@ -90,8 +90,6 @@ def build(args):
     v_die, u_die = smoothstep_ramp(speed, ramp)
     full_time = ramp + (args.stroke - u_die(ramp)) / speed
     if args.ghost_dies:  # a cell-centred disc (first layers dx/2 inside the faces), the ghost dies at the faces
-        if args.friction_factor != 0:
-            raise InputError("--ghost-dies take Coulomb friction (--mu) only, not --friction-factor.")
         body = ws.cylinder(R0, (0.0, H0), args.dx, sector="quarter")
         gap = 0.0
     else:  # particle layers on both die faces (half volume), the dies dx/2 beyond them (METHOD.md §6 gap)

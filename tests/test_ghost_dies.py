@@ -75,7 +75,6 @@ def test_frictionless_upsetting_with_a_ghost_die():
     "kwargs,message",
     [
         ({"normal": (0, 1, 1)}, "along x, y or z"),
-        ({"normal": (0, 0, -1), "friction_factor": 0.5}, "Coulomb friction"),
         ({"normal": (0, 0, -1), "velocity": (1.0, 0, 0)}, "along its normal"),
     ],
 )
@@ -114,3 +113,35 @@ def test_coulomb_friction_on_a_ghost_die_raises_the_load_and_closes_the_ledger()
     e = fric.energies()
     assert e["contact_dissipation"] > 0.005 * e["external"]
     assert abs(e["balance_error"]) < 0.01 * e["external"], f"balance {e['balance_error'] / e['external']:.2%}"
+
+
+def _upset_flat_block(friction: dict, reduction: float = 0.3):
+    """One eighth of a 16 x 16 x 4 mm block (dx 1 mm: two layers in the half height) upset by ``reduction``
+    between ghost dies with ``friction``: (die force of the full block [N], frictionless force k(e) A [N],
+    sticking slab-method force [N]). The slab estimate for a square of side a and height h with tau = k:
+    mean pressure k(e) (1 + a / (3 sqrt(3) h)) (the friction hill over the mean distance a/6 to an edge)."""
+    mat = ws.Material.copper()
+    dx, W, H = 1e-3, 8e-3, 2e-3
+    body = ws.box((0, 0, 0), (W, W, H), dx, symmetry=[("x", 0.0), ("y", 0.0), ("z", 0.0)])
+    v_die, u_die = smoothstep_ramp(10.0, 10e-6)
+    top = FlatDie("top", (0, 0, H), (0, 0, -1), velocity=lambda t: (0, 0, -v_die(t)), ghosts=True, **friction)
+    sim = ws.Simulation(ws.Scene(body, mat, dies=[top]), ws.SolverSettings(volume_dissipation=False))
+    sim.run(end_time=10e-6 + (reduction * H - u_die(10e-6)) / 10.0)
+    h = H - u_die(sim.t)
+    a = 2 * W * np.sqrt(H / h)
+    frictionless = mat.yield_stress(np.log(H / h)) * a * a
+    return 4 * sim.die_reaction("top")[2], frictionless, frictionless * (1 + a / (3 * np.sqrt(3) * 2 * h))
+
+
+def test_ghost_die_friction_never_exceeds_the_shear_yield_stress():
+    """Sticking on a flat block (half height / side 1:8, 30% upset): the friction stress is capped at k, so the
+    load stays near the sticking slab estimate (measured +7% at two layers per half height; without the cap
+    the stuck layers lock the block: 33 times the estimate). Tresca m = 1 is the same law as mu = inf, and
+    Coulomb mu = 0.3 lies between frictionless and sticking."""
+    stick, free, slab = _upset_flat_block({"mu": float("inf")})
+    print(f"sticking: F = {stick:.4e} N, slab {slab:.4e} N ({stick / slab - 1:+.1%}), frictionless {free:.4e} N")
+    assert 0.9 * slab < stick < 1.12 * slab
+    tresca, _, _ = _upset_flat_block({"friction_factor": 1.0})
+    assert tresca == pytest.approx(stick, rel=1e-12)
+    coulomb, _, _ = _upset_flat_block({"mu": 0.3})
+    assert 1.05 * free < coulomb < stick

@@ -42,8 +42,9 @@ class FlatDie:
             face see their mirror images across it (reflected stress, velocity mirrored about the
             die's), so their kernel sums have full support at the loaded face, as at a symmetry
             plane. The face must be normal to x, y or z, the die must move along its normal, and
-            the contact is bonded (no lift-off); Coulomb friction ``mu`` acts on the particles the
-            ghosts press onto the face (up to mu times their ghost normal force). The body's first
+            the contact is bonded (no lift-off); friction acts on the particles the ghosts press onto
+            the face, up to min(mu p, k) (Coulomb capped at sticking: mu = inf is sticking, tau = k)
+            or m k (Tresca) times their ghost normal force over their normal pressure p. The body's first
             particle layer belongs dx/2 from the face (a cell-centred lattice). The die force is
             the sum of the pair forces across the face (and of the friction).
     """
@@ -68,11 +69,6 @@ class FlatDie:
         if self.ghosts:
             if np.count_nonzero(np.abs(self.normal) > 1e-12) != 1:
                 raise InputError(f"die '{self.name}': a ghost die's normal must be along x, y or z, not {self.normal}.")
-            if self.friction_factor != 0.0:
-                raise InputError(
-                    f"die '{self.name}': ghost dies take Coulomb friction (mu) only; use ghosts=False (kinematic "
-                    "contact) for a Tresca friction factor."
-                )
         self.velocity_at(0.0)
 
     @property

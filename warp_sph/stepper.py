@@ -626,15 +626,15 @@ class Simulation:
         for k, die in enumerate(self.scene.dies):
             dd = self._die_structs[k]
             if getattr(die, "ghosts", False):  # normal force from the pair terms across the face (_ghost_die_forces)
-                if die.mu > 0:
+                if die.mu > 0 or die.friction_factor > 0:
                     dd.point = wp.vec3d(*die_points[k])
                     dd.velocity = wp.vec3d(*die.velocity_at(t))
                     side = "hi" if die.ghost_axis[1] else "lo"
                     wp.launch(
                         contact.ghost_die_friction,
                         dim=self.n,
-                        inputs=[dd, wp.float64(weight_over_bdt), wp.float64(weight_over_b), wp.float64(bdt), s.mass,
-                                self._ghost_force[side], s.v_n],
+                        inputs=[dd, wp.float64(weight_over_bdt), wp.float64(weight_over_b), wp.float64(bdt),
+                                self.params, s.mass, self._ghost_force[side], s.P, s.f, s.j, s.e_p, s.v_n],
                         outputs=[s.v, self.die_force[k], s.die_work, s.contact_dissipation],
                         device=self.device,
                     )  # fmt: skip
