@@ -157,7 +157,8 @@ def main(argv: list[str] | None = None) -> int:
                 "the process is not quasi-static; lower --time-scale.\n"
             )
 
-    info = {"mu": args.mu, "time_scale": args.time_scale, "die_speed_m_per_s": SPEED * args.time_scale,
+    info = {"mu": args.mu, "friction_factor": args.friction_factor, "time_scale": args.time_scale,
+            "die_speed_m_per_s": SPEED * args.time_scale,
             "dies": "ghost" if args.ghost_dies else "contact"}  # fmt: skip
     hist = run_scene(sim, args.out, end_time, row, COLUMNS, on_record=check, summary=info, **run_options(args))
     cb = checkerboard_index(sim)
