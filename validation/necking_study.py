@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -53,14 +54,15 @@ def table(args: argparse.Namespace) -> None:
     ref = necking_bar.read_reference(necking_bar.REFERENCE)
     rows = [row_of("FE reference", ref["end_displacement_mm"], ref["r_over_r0"], ref["force_kN"], {"dx_mm": 0})]
     curves = []
-    runs = [p for p in args.out.glob("n*") if p.is_dir() and p.name[1:].isdigit()]
-    for d in sorted(runs, key=lambda p: int(p.name[1:])):
-        if not (d / "history.csv").exists():
-            continue
+    runs = {}  # folders n<N> (the run action's) or n<N>_ts<S> (a time scale S of other runs)
+    for p in args.out.iterdir():
+        m = re.fullmatch(r"n(\d+)(?:_ts([\d.]+))?", p.name)
+        if p.is_dir() and m and (p / "history.csv").exists():
+            runs[p] = (float(m.group(2)) if m.group(2) else None, int(m.group(1)))
+    for d, (ts, n) in sorted(runs.items(), key=lambda kv: (-(kv[1][0] or 0), kv[1][1])):
         h = read_history(d / "history.csv")
         u, r, f = 1e3 * h["end_displacement"], h["neck_radius"] / necking_bar.R0, 1e-3 * h["force"]
-        n = int(d.name[1:])
-        extra = {"dx_mm": 1e3 * necking_bar.R0 / n, "particles_across_radius": n}
+        extra = {"dx_mm": 1e3 * necking_bar.R0 / n, "particles_across_radius": n, "time_scale": ts}
         summary = d / "summary.json"
         if summary.exists():
             import json
@@ -70,8 +72,9 @@ def table(args: argparse.Namespace) -> None:
                           "device": s.get("device"), "status": s.get("status")})  # fmt: skip
         ref_r = np.interp(u, ref["end_displacement_mm"], ref["r_over_r0"])
         extra["max_curve_error"] = float(np.max(np.abs(r - ref_r) / ref_r))
-        rows.append(row_of(f"r0/{n}", u, r, f, extra))
-        curves.append((n, u, r, f))
+        label = f"r0/{n}" + (f", time scale {ts:g}" if ts is not None else "")
+        rows.append(row_of(label, u, r, f, extra))
+        curves.append((label, u, r, f))
     keys = list(dict.fromkeys(k for r in rows for k in r))
     with (args.out / "necking_study.csv").open("w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=keys)
@@ -85,9 +88,9 @@ def table(args: argparse.Namespace) -> None:
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.2))
     a1.plot(ref["end_displacement_mm"], ref["r_over_r0"], "k--", label="FE reference")
     a2.plot(ref["end_displacement_mm"], ref["force_kN"], "k--", label="FE reference")
-    for n, u, r, f in curves:
-        a1.plot(u, r, label=f"warp-sph, {n} particles across r0")
-        a2.plot(u, f, label=f"warp-sph, {n} across r0")
+    for label, u, r, f in curves:
+        a1.plot(u, r, label=f"warp-sph, {label}")
+        a2.plot(u, f, label=f"warp-sph, {label}")
     a1.set_xlabel("end displacement u [mm]")
     a1.set_ylabel("r / r0 at the neck")
     a2.set_xlabel("end displacement u [mm]")
