@@ -19,6 +19,7 @@ from typing import Any
 import warp as wp
 
 from kernels.constitutive import MaterialParams, yield_stress
+from kernels.mirror import MirrorPlanes
 
 wp.set_module_options({"enable_backward": False})
 
@@ -275,6 +276,55 @@ def friction_ratio(mu: wp.float64, m_factor: wp.float64, k: wp.float64, sigma_n:
     return wp.min(mu, k / sigma_n)
 
 
+@wp.func
+def ghost_friction(
+    a: wp.int32,
+    normal: wp.vec3d,
+    w_die: wp.vec3d,
+    mu: wp.float64,
+    m_factor: wp.float64,
+    weight_over_bdt: wp.float64,
+    weight_over_b: wp.float64,
+    bdt: wp.float64,
+    mat: MaterialParams,
+    mass: wp.array(dtype=wp.float64),
+    ghost_force: wp.array(dtype=wp.vec3d),
+    P: wp.array(dtype=wp.mat33d),
+    f: wp.array(dtype=wp.mat33d),
+    j: wp.array(dtype=wp.float64),
+    e_p: wp.array(dtype=wp.float64),
+    v_n: wp.array(dtype=wp.vec3d),
+    v: wp.array(dtype=wp.vec3d),
+    die_force: wp.array(dtype=wp.vec3d),
+    work: wp.array(dtype=wp.float64),
+    dissipation: wp.array(dtype=wp.float64),
+):
+    """Friction of a ghost die (the ghosts themselves slide freely) on particle a, the die's face normal
+    ``normal`` there, moving at ``w_die`` [m/s]: a particle pressed onto the die by its ghost force
+    f_n = f_ghost . n > 0 has its velocity relative to the die along the face reduced by at most
+    r f_n B dt / m_a (stopped if less: sticking), r = :func:`friction_ratio` of its normal pressure
+    sigma_n = -n . sigma n (sigma = P f^T / j, the Cauchy stress) and k = k(e_p) / sqrt(3). Summed over the
+    face, f_n is the die's normal load, so the friction traction is min(mu p, k) or m k.
+    Force, work and dissipation as in :func:`die_contact`."""
+    fn = wp.dot(ghost_force[a], normal)
+    if fn > wp.float64(0.0):
+        va = v[a]
+        rel = va - w_die
+        vt = rel - wp.dot(rel, normal) * normal
+        vt_norm = wp.length(vt)
+        if vt_norm > wp.float64(0.0):
+            sigma_n = -wp.dot(normal, P[a] * (wp.transpose(f[a]) * normal)) / j[a]
+            k = yield_stress(e_p[a], mat) / wp.sqrt(wp.float64(3.0))
+            cap = friction_ratio(mu, m_factor, k, sigma_n) * fn * bdt / mass[a]
+            dv = -(wp.min(vt_norm, cap) / vt_norm) * vt
+            v_new = va + dv
+            v[a] = v_new
+            force, w, diss = impulse_books(mass[a], dv, w_die, v_n[a], v_new, weight_over_bdt, weight_over_b)
+            die_force[a] = die_force[a] + force
+            work[a] = work[a] + w
+            dissipation[a] = dissipation[a] + diss
+
+
 @wp.kernel
 def ghost_die_friction(
     die: PlaneDie,
@@ -294,27 +344,58 @@ def ghost_die_friction(
     work: wp.array(dtype=wp.float64),
     dissipation: wp.array(dtype=wp.float64),
 ):
-    """Friction of a ghost die (the ghosts themselves slide freely): a particle pressed onto the die by its
-    ghost force f_n = f_ghost . n > 0 has its velocity relative to the die along the face reduced by at most
-    r f_n B dt / m_a (stopped if less: sticking), r = :func:`friction_ratio` of its normal pressure
-    sigma_n = -n . sigma n (sigma = P f^T / j, the Cauchy stress) and k = k(e_p) / sqrt(3). Summed over the
-    face, f_n is the die's normal load, so the friction traction is min(mu p, k) or m k.
-    Force, work and dissipation as in :func:`die_contact`."""
+    """:func:`ghost_friction` of a flat ghost die on every particle."""
     a = wp.tid()
-    fn = wp.dot(ghost_force[a], die.normal)
-    if fn > wp.float64(0.0):
-        va = v[a]
-        rel = va - die.velocity
-        vt = rel - wp.dot(rel, die.normal) * die.normal
-        vt_norm = wp.length(vt)
-        if vt_norm > wp.float64(0.0):
-            sigma_n = -wp.dot(die.normal, P[a] * (wp.transpose(f[a]) * die.normal)) / j[a]
-            k = yield_stress(e_p[a], mat) / wp.sqrt(wp.float64(3.0))
-            cap = friction_ratio(die.mu, die.friction_factor, k, sigma_n) * fn * bdt / mass[a]
-            dv = -(wp.min(vt_norm, cap) / vt_norm) * vt
-            v_new = va + dv
-            v[a] = v_new
-            force, w, diss = impulse_books(mass[a], dv, die.velocity, v_n[a], v_new, weight_over_bdt, weight_over_b)
-            die_force[a] = die_force[a] + force
-            work[a] = work[a] + w
-            dissipation[a] = dissipation[a] + diss
+    ghost_friction(a, die.normal, die.velocity, die.mu, die.friction_factor, weight_over_bdt, weight_over_b, bdt,
+                   mat, mass, ghost_force, P, f, j, e_p, v_n, v, die_force, work, dissipation)  # fmt: skip
+
+
+@wp.kernel
+def ghost_mesh_die_friction(
+    die: MeshDie,
+    slot: wp.int32,
+    planes: MirrorPlanes,
+    weight_over_bdt: wp.float64,
+    weight_over_b: wp.float64,
+    bdt: wp.float64,
+    mat: MaterialParams,
+    mass: wp.array(dtype=wp.float64),
+    ghost_force: wp.array(dtype=wp.vec3d),
+    P: wp.array(dtype=wp.mat33d),
+    f: wp.array(dtype=wp.mat33d),
+    j: wp.array(dtype=wp.float64),
+    e_p: wp.array(dtype=wp.float64),
+    v_n: wp.array(dtype=wp.vec3d),
+    v: wp.array(dtype=wp.vec3d),
+    die_force: wp.array(dtype=wp.vec3d),
+    work: wp.array(dtype=wp.float64),
+    dissipation: wp.array(dtype=wp.float64),
+):
+    """:func:`ghost_friction` of ghost mesh die ``slot`` on the particles whose tangent plane is on it (the
+    normal of that plane)."""
+    a = wp.tid()
+    if planes.die_slot[a] == slot:
+        ghost_friction(a, planes.die_normal[a], die.velocity, die.mu, die.friction_factor, weight_over_bdt,
+                       weight_over_b, bdt, mat, mass, ghost_force, P, f, j, e_p, v_n, v, die_force, work,
+                       dissipation)  # fmt: skip
+
+
+@wp.kernel
+def die_tangent_planes(
+    die: MeshDie,
+    slot: wp.int32,
+    reach: wp.float64,
+    x: wp.array(dtype=wp.vec3d),
+    distance: wp.array(dtype=wp.float64),
+    planes: MirrorPlanes,
+):
+    """Tangent plane of ghost mesh die ``slot`` for the particles within ``reach`` [m] of it that are nearer to
+    it than to any die handled before (``distance`` holds the nearest so far [m]): die_slot, the nearest
+    point die_point [m] and the normal die_normal (into the workpiece) in ``planes``."""
+    a = wp.tid()
+    phi, n = die_distance(die, x[a])
+    if phi < reach and phi < distance[a]:
+        distance[a] = phi
+        planes.die_slot[a] = slot
+        planes.die_point[a] = x[a] - phi * n
+        planes.die_normal[a] = n

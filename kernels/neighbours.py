@@ -7,7 +7,7 @@ the overflow (``max_count`` > K), grows the capacity and rebuilds: never silent 
 
 import warp as wp
 
-from kernels.mirror import MirrorPlanes, pack_neighbour, plane_value, reflect_point
+from kernels.mirror import DIE_IMAGE_FLAG, MirrorPlanes, pack_neighbour, plane_value, reflect_across, reflect_point
 
 wp.set_module_options({"enable_backward": False})
 
@@ -54,5 +54,63 @@ def build_neighbour_list(
                         if n < capacity:
                             neighbours[a, n] = pack_neighbour(b, code)
                         n += 1
+    count[a] = n
+    wp.atomic_max(max_count, 0, n)
+
+
+@wp.func
+def image_code_valid(code: wp.int32, planes: MirrorPlanes) -> wp.bool:
+    """Whether image code (reflection bits 0-2, upper-plane bits 3-5) names planes that exist."""
+    r = code & 7
+    hi = code >> 3
+    return (hi & ~r) == 0 and (hi & ~planes.axes_hi) == 0 and ((r & ~hi) & ~planes.axes) == 0
+
+
+@wp.kernel
+def append_die_images(
+    grid: wp.uint64,
+    X: wp.array(dtype=wp.vec3d),
+    radius: wp.float64,
+    planes: MirrorPlanes,
+    capacity: wp.int32,
+    neighbours: wp.array2d(dtype=wp.int32),
+    count: wp.array(dtype=wp.int32),
+    max_count: wp.array(dtype=wp.int32),
+):
+    """Append the images across ghost mesh dies to the lists of :func:`build_neighbour_list`: for a particle a
+    with a die tangent plane, every b with one whose image R_b (X_b - c_b) + c_b (then reflected across the
+    symmetry planes of each image code) lies within the support of X_a and on the die's side of a's own
+    plane. Candidates are searched around a's own image with 1.5 times the support (the tangent planes of a
+    curved die differ over a support)."""
+    a = wp.tid()
+    if planes.die_slot[a] < 0:
+        return
+    xa = X[a]
+    ca = planes.die_point[a]
+    na = planes.die_normal[a]
+    q0 = reflect_across(xa, ca, na)
+    n = count[a]
+    tiny = wp.float64(1.0e-9) * radius
+    for code in range(64):
+        if image_code_valid(code, planes):
+            r = code & 7
+            s = wp.vec3d(
+                wp.float64(1 - 2 * (r & 1)),
+                wp.float64(1 - 2 * ((r >> 1) & 1)),
+                wp.float64(1 - 2 * ((r >> 2) & 1)),
+            )
+            c = plane_value(code >> 3, planes.offset, planes.offset_hi)
+            q = reflect_point(s, q0, c)
+            if wp.length(q - xa) < wp.float64(2.0) * radius:
+                query = wp.hash_grid_query(grid, q, wp.float64(1.5) * radius)
+                b = int(0)
+                while wp.hash_grid_query_next(query, b):
+                    if planes.die_slot[b] >= 0:
+                        img = reflect_point(s, reflect_across(X[b], planes.die_point[b], planes.die_normal[b]), c)
+                        d = wp.length(img - xa)
+                        if d < radius and d > tiny and wp.dot(img - ca, na) < wp.float64(0.0):
+                            if n < capacity:
+                                neighbours[a, n] = pack_neighbour(b | DIE_IMAGE_FLAG, code)
+                            n += 1
     count[a] = n
     wp.atomic_max(max_count, 0, n)

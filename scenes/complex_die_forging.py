@@ -284,6 +284,12 @@ def parser():
         "and the time step falls 100-fold, docs/COMPLEX_DIE.md)",
     )
     p.add_argument("--h-over-dx", type=float, default=1.3, help="smoothing length over particle spacing")
+    p.add_argument(
+        "--ghost-dies",
+        action="store_true",
+        help="model both dies by mirror ghosts across the particles' die tangent planes (MeshDie(ghosts=True): "
+        "full kernel support at the dies, bonded within a support) instead of kinematic contact",
+    )
     p.add_argument("--no-snapshots", action="store_true", help="skip the displacement and PEEQ snapshots (pyvista)")
     p.add_argument(
         "--post",
@@ -369,7 +375,7 @@ def build(args):
                 "and the particle centres keep dx/2 from each die, so no particle fits in it; use dx < "
                 f"{land_gap:.3g} m (dx <= 1e-3 for the full stroke; 2 layers in the 1.5 mm land need dx <= 0.75e-3)."
             )
-    fric = {"mu": args.mu, "friction_factor": args.friction_factor}
+    fric = {"mu": args.mu, "friction_factor": args.friction_factor, "ghosts": args.ghost_dies}
     bottom = MeshDie("bottom", args.bottom_die, scale=args.die_scale, **fric)
     top = MeshDie("top", args.top_die, velocity=lambda t: (0.0, 0.0, -v_die(t)), scale=args.die_scale, **fric)
     # the monitors look 4 dx deep (a particle moves far less than dx between two history rows)
@@ -379,7 +385,11 @@ def build(args):
     base = billet_base(geo_bot, args.billet_radius)
     z0 = base + gap
     z1 = z0 + args.billet_height
-    body = ws.cylinder(args.billet_radius, (z0, z1), args.dx, sector="quarter", node_z=[z0, z1])
+    if args.ghost_dies:  # a cell-centred billet on the floor (first layer dx/2 above it), full support there
+        z0, z1 = base, base + args.billet_height
+        body = ws.cylinder(args.billet_radius, (z0, z1), args.dx, sector="quarter")
+    else:  # a particle layer (half volume) on each end face, the bottom one at the contact gap above the floor
+        body = ws.cylinder(args.billet_radius, (z0, z1), args.dx, sector="quarter", node_z=[z0, z1])
     clearance = float(geo_top.signed_distance(body.positions, top.offset).min())
     if clearance < gap:
         raise InputError(
@@ -680,6 +690,8 @@ def face_gap_fill(sim: ws.Simulation, ctx: dict) -> dict[str, float]:
     )
     gauge = ctx["gauge"]
     sel = face & touching & gauge.inside(x, sim.die_points[1])
+    if getattr(sim.scene.dies[0], "ghosts", False):  # cell-centred billet (--ghost-dies): its cells reach the dies
+        sel[:] = False
     slab = COPIES * float(vol[sel].sum())
     fill, _ = gauge.measure(x, vol, sim.die_points[1])
     return {

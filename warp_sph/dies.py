@@ -123,6 +123,14 @@ class MeshDie:
         friction_factor: Tresca friction factor m in [0, 1] (see :class:`FlatDie`).
         scale: Factor applied to the file's coordinates to get metres (e.g. 1e-3 for a file in mm).
         offset: Translation of the surface at t = 0 [m].
+        ghosts: Model the die by mirror ghosts instead of kinematic contact: a particle within a support of
+            the die surface has a tangent plane there (the nearest point and the normal at t_n), and the
+            particles near it see its image across that plane (reflected stress, velocity mirrored about
+            the die's), so kernel sums have full support at the die, as at a flat ghost die
+            (:class:`FlatDie`). The contact is bonded (no lift-off) wherever particles are within a
+            support of the surface; friction as for a flat ghost die. The die force is the sum of the
+            pair forces across the surface (and of the friction). At most two ghost mesh dies, and no
+            flat ghost die beside them.
     """
 
     name: str
@@ -132,6 +140,7 @@ class MeshDie:
     friction_factor: float = 0.0
     scale: float = 1.0
     offset: Sequence[float] = (0.0, 0.0, 0.0)
+    ghosts: bool = False
 
     def __post_init__(self) -> None:
         from warp_sph.particles import check_watertight, mesh_volume, read_surface

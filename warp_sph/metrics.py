@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from kernels.mirror import INDEX_BITS, MAX_PARTICLES
+from kernels.mirror import CODE_SHIFT, DIE_IMAGE_BIT, MAX_PARTICLES
 from warp_sph.stepper import Simulation
 
 
@@ -13,13 +13,19 @@ def _neighbour_positions(sim: Simulation, x: np.ndarray) -> tuple[np.ndarray, np
     raw = sim.neighbours.numpy()
     count = sim.count.numpy()
     nbr = raw & (MAX_PARTICLES - 1)
-    code = (raw >> INDEX_BITS) & 7  # reflected axes
-    upper = (raw >> (INDEX_BITS + 3)) & 7  # of those, the ones reflected across their upper plane
+    code = (raw >> CODE_SHIFT) & 7  # reflected axes
+    upper = (raw >> (CODE_SHIFT + 3)) & 7  # of those, the ones reflected across their upper plane
     signs = np.stack([1 - 2 * ((code >> k) & 1) for k in range(3)], axis=-1).astype(float)
     lo = np.array(sim.mirror_planes.offset, dtype=float)
     hi = np.array(sim.mirror_planes.offset_hi, dtype=float)
     offset = np.where(np.stack([(upper >> k) & 1 for k in range(3)], axis=-1) == 1, hi, lo)
-    xb = signs * x[nbr] + (1.0 - signs) * offset
+    xb = x[nbr]
+    die = ((raw >> DIE_IMAGE_BIT) & 1) == 1  # images across a ghost mesh die's tangent plane (c, n) of b
+    if die.any():
+        c, n = sim.mirror_planes.die_point.numpy()[nbr[die]], sim.mirror_planes.die_normal.numpy()[nbr[die]]
+        xb = xb.copy()
+        xb[die] -= 2.0 * np.sum((xb[die] - c) * n, axis=-1)[:, None] * n
+    xb = signs * xb + (1.0 - signs) * offset
     valid = np.arange(raw.shape[1])[None, :] < count[:, None]
     return nbr, xb, valid
 

@@ -209,7 +209,7 @@ class Simulation:
             die._wp_points = wp.array(pts.astype(np.float32), dtype=wp.vec3, device=self.device)
             die._wp_mesh = wp.Mesh(points=die._wp_points, indices=md.triangles)
             md.mesh = die._wp_mesh.id
-            md.reach = 4.0 * self.contact_gap
+            md.reach = max(4.0 * self.contact_gap, 1.05 * self.support) if die.ghosts else 4.0 * self.contact_gap
             dd = md
         else:
             dd = contact.PlaneDie()
@@ -272,14 +272,65 @@ class Simulation:
         self.mirror_planes = mp
         planes = self._mirror_symmetry_planes(mp)
         self._build_ghost_dies(mp)
+        self._build_ghost_mesh_dies(mp)
         return planes
+
+    def _build_ghost_mesh_dies(self, mp) -> None:
+        """Mesh dies with ``ghosts``: per-particle tangent planes (slot 0 and 1, forces booked as "lo" and "hi")."""
+        d, n = self.device, self.n
+        self._ghost_mesh: dict[int, int] = {}  # slot -> die index
+        for k, die in enumerate(self.scene.dies):
+            if isinstance(die, MeshDie) and die.ghosts:
+                if len(self._ghost_mesh) == 2:
+                    raise InputError(f"ghost mesh die '{die.name}': at most two mesh dies can have ghosts=True.")
+                if self._ghost_dies:
+                    raise InputError(f"ghost mesh die '{die.name}': flat ghost dies and ghost mesh dies do not mix.")
+                if self.settings.reference_interval != 1:
+                    raise InputError(
+                        f"ghost mesh die '{die.name}' needs the reference updated every step "
+                        f"(SolverSettings.reference_interval = 1, not {self.settings.reference_interval})."
+                    )
+                self._ghost_mesh[len(self._ghost_mesh)] = k
+        size = n if self._ghost_mesh else 1
+        mp.mesh_dies = len(self._ghost_mesh)
+        mp.die_slot = wp.full(size, -1, dtype=wp.int32, device=d)
+        mp.die_point = wp.zeros(size, dtype=wp.vec3d, device=d)
+        mp.die_normal = wp.zeros(size, dtype=wp.vec3d, device=d)
+        mp.die_velocity = wp.zeros(2, dtype=wp.vec3d, device=d)
+        self._die_distance = wp.zeros(size, dtype=wp.float64, device=d)
+
+    def _ghost_sides(self) -> dict[str, int]:
+        """Die index of the ghost die whose pair forces are booked as "lo" and "hi" (flat or mesh)."""
+        return self._ghost_dies or {("lo", "hi")[slot]: k for slot, k in self._ghost_mesh.items()}
+
+    def _place_die_tangent_planes(self) -> None:
+        """Tangent planes of the ghost mesh dies at their positions of t_n for the reference X (= x_n)."""
+        s, mp = self.state, self.mirror_planes
+        mp.die_slot.fill_(-1)
+        self._die_distance.fill_(1.0e300)
+        for slot, k in self._ghost_mesh.items():
+            dd = self._die_structs[k]
+            dd.offset = wp.vec3d(*self.die_points[k])
+            wp.launch(
+                contact.die_tangent_planes,
+                dim=self.n,
+                inputs=[dd, slot, self.support, s.X, self._die_distance, mp],
+                device=self.device,
+            )
+
+    def _set_ghost_mesh_velocities(self, t: float) -> None:
+        """Velocities of the ghost mesh dies at time t [s] (the images' velocity reflection)."""
+        vel = np.zeros((2, 3))
+        for slot, k in self._ghost_mesh.items():
+            vel[slot] = self.scene.dies[k].velocity_at(t)
+        self.mirror_planes.die_velocity.assign(vel)
 
     def _build_ghost_dies(self, mp) -> None:
         """Flat dies with ``ghosts``: mirror planes that move with the die (at most one below and one above)."""
         self._ghost_dies: dict[str, int] = {}  # "lo"/"hi" -> die index
         x0 = self.scene.body.positions
         for k, die in enumerate(self.scene.dies):
-            if not getattr(die, "ghosts", False):
+            if isinstance(die, MeshDie) or not getattr(die, "ghosts", False):
                 continue
             i, upper = die.ghost_axis
             side = "hi" if upper else "lo"
@@ -414,14 +465,16 @@ class Simulation:
         for A, B, W, t_eval, t_out in SSP_RK3:
             if self._ghost_dies:
                 self._place_ghost_dies(die_n, self.t + t_eval * dt)  # planes of t_n (the reference), stage velocity
+            if self._ghost_mesh:
+                self._set_ghost_mesh_velocities(self.t + t_eval * dt)
             with phase("stress"):
                 self._stress()  # §5: constitutive update from the history frozen at t_n
             with phase("gradients"):
                 self._gradients()  # P-17/P-19: grad v, grad p
             with phase("rates"):
                 self._rates()  # P-18, P-20, P-21 with D^p, D^j
-                if self._ghost_dies:
-                    self._ghost_die_forces(W)  # flat dies by mirror ghosts (§6, the ghost alternative)
+                if self._ghost_dies or self._ghost_mesh:
+                    self._ghost_die_forces(W)  # dies by mirror ghosts (§6, the ghost alternative)
             if self.settings.angular_momentum_projection:
                 with phase("angular"):
                     self._project_angular_momentum()  # §3
@@ -458,6 +511,8 @@ class Simulation:
         """Neighbour lists, correction matrices L_a and the time step of the reference X."""
         s, d = self.state, self.device
         self.grid.build(s.X, self.support)
+        if self._ghost_mesh:
+            self._place_die_tangent_planes()
         regrowths = 0
         while True:
             self.max_count.zero_()
@@ -468,6 +523,14 @@ class Simulation:
                 outputs=[self.neighbours, self.count, self.max_count],
                 device=d,
             )
+            if self._ghost_mesh:
+                wp.launch(
+                    neighbours.append_die_images,
+                    dim=self.n,
+                    inputs=[self.grid.id, s.X, self.support, self.mirror_planes, self.capacity],
+                    outputs=[self.neighbours, self.count, self.max_count],
+                    device=d,
+                )
             max_count = int(self.max_count.numpy()[0])
             if max_count <= self.capacity:
                 break
@@ -553,7 +616,7 @@ class Simulation:
 
     def _ghost_die_forces(self, W: float) -> None:
         """Ghost dies after a stage: their forces and work, weighted by the stage's share W of the step."""
-        for n, (side, k) in enumerate(self._ghost_dies.items()):
+        for n, (side, k) in enumerate(self._ghost_sides().items()):
             wp.launch(
                 contact.ghost_die_update,
                 dim=self.n,
@@ -627,18 +690,28 @@ class Simulation:
             dd = self._die_structs[k]
             if getattr(die, "ghosts", False):  # normal force from the pair terms across the face (_ghost_die_forces)
                 if die.mu > 0 or die.friction_factor > 0:
-                    dd.point = wp.vec3d(*die_points[k])
                     dd.velocity = wp.vec3d(*die.velocity_at(t))
-                    side = "hi" if die.ghost_axis[1] else "lo"
+                    if isinstance(die, MeshDie):  # the particles' tangent planes on this die
+                        slot = next(sl for sl, kk in self._ghost_mesh.items() if kk == k)
+                        kernel, head = contact.ghost_mesh_die_friction, [dd, slot, self.mirror_planes]
+                        side = ("lo", "hi")[slot]
+                    else:
+                        dd.point = wp.vec3d(*die_points[k])
+                        kernel, head = contact.ghost_die_friction, [dd]
+                        side = "hi" if die.ghost_axis[1] else "lo"
                     wp.launch(
-                        contact.ghost_die_friction,
+                        kernel,
                         dim=self.n,
-                        inputs=[dd, wp.float64(weight_over_bdt), wp.float64(weight_over_b), wp.float64(bdt),
+                        inputs=[*head, wp.float64(weight_over_bdt), wp.float64(weight_over_b), wp.float64(bdt),
                                 self.params, s.mass, self._ghost_force[side], s.P, s.f, s.j, s.e_p, s.v_n],
                         outputs=[s.v, self.die_force[k], s.die_work, s.contact_dissipation],
                         device=self.device,
                     )  # fmt: skip
-                continue
+                if not isinstance(die, MeshDie):
+                    continue
+            gap = self.contact_gap
+            if getattr(die, "ghosts", False):  # a ghost mesh die: kinematic contact only as a backstop at dx/4
+                gap *= 0.5  # (where a particle's images are across another die's plane: corners, flash gaps)
             if isinstance(die, MeshDie):
                 dd.offset = wp.vec3d(*die_points[k])
             else:
@@ -657,7 +730,7 @@ class Simulation:
                 dim=self.n,
                 inputs=[
                     dd,
-                    wp.float64(self.contact_gap),
+                    wp.float64(gap),
                     wp.float64(weight_over_bdt),
                     wp.float64(weight_over_b),
                     s.mass,

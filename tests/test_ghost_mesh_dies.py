@@ -1,0 +1,109 @@
+"""Mesh dies by mirror ghosts (MeshDie(ghosts=True)): images across each particle's die tangent plane."""
+
+import numpy as np
+import pytest
+
+import warp_sph as ws
+from tests.test_contact import box_mesh
+from warp_sph.dies import FlatDie, MeshDie
+from warp_sph.runner import smoothstep_ramp
+
+
+def _rotation(axis, angle: float) -> np.ndarray:
+    """Rotation matrix about ``axis`` by ``angle`` [rad] (Rodrigues)."""
+    k = np.asarray(axis, float) / np.linalg.norm(axis)
+    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    return np.eye(3) + np.sin(angle) * K + (1 - np.cos(angle)) * K @ K
+
+
+def _upset_cube(kind: str, mu: float, reduction: float = 0.1):
+    """One eighth of a 10 mm cube (mirror planes x, y, z = 0) upset by ``reduction`` at 10 m/s by a top die at
+    z = 5 mm: a flat ghost die, or a ghost mesh die (a box whose lower face is the die face)."""
+    mat = ws.Material.copper()
+    dx, W, H = 1e-3, 5e-3, 5e-3
+    body = ws.box((0, 0, 0), (W, W, H), dx, symmetry=[("x", 0.0), ("y", 0.0), ("z", 0.0)])
+    v_die, u_die = smoothstep_ramp(10.0, 20e-6)
+
+    def vel(t):
+        return (0, 0, -v_die(t))
+
+    if kind == "flat":
+        top = FlatDie("top", point=(0, 0, H), normal=(0, 0, -1), velocity=vel, mu=mu, ghosts=True)
+    else:
+        top = MeshDie("top", box_mesh((-2e-2, -2e-2, H), (2e-2, 2e-2, H + 1e-2)), velocity=vel, mu=mu, ghosts=True)
+    sim = ws.Simulation(ws.Scene(body, mat, dies=[top]), ws.SolverSettings(volume_dissipation=False))
+    force = []
+    sim.run(
+        end_time=20e-6 + (reduction * H - u_die(20e-6)) / 10.0,
+        callback=lambda s: force.append(s.die_reaction("top")),
+        every=10,
+    )
+    return sim, np.array(force)
+
+
+@pytest.mark.parametrize("mu", [0.0, 0.3])
+def test_a_flat_mesh_die_with_ghosts_is_the_flat_ghost_die(mu):
+    """The same upsetting with the die face as a triangle mesh: its tangent planes are the flat die's plane, so
+    the motion and the die force are the flat ghost die's to round-off (measured 6e-17 m, 1e-13)."""
+    flat, f_flat = _upset_cube("flat", mu)
+    mesh, f_mesh = _upset_cube("mesh", mu)
+    assert mesh.step_count == flat.step_count
+    np.testing.assert_allclose(mesh.positions(), flat.positions(), rtol=0, atol=1e-14)
+    np.testing.assert_allclose(f_mesh[1:, 2], f_flat[1:, 2], rtol=1e-10)
+    em, ef = mesh.energies(), flat.energies()
+    assert em["contact_dissipation"] == pytest.approx(ef["contact_dissipation"], rel=1e-9, abs=1e-12)
+
+
+def _oblique_upsetting(Q: np.ndarray, steps: int = 60):
+    """A 6 x 6 x 4 mm block (dx 1 mm, no symmetry planes) between two ghost mesh dies, the upper moving down at
+    5 m/s, the whole set-up rotated by Q: (positions rotated back [m], die force rotated back [N])."""
+    mat = ws.Material.copper()
+    base = ws.box((0, 0, 0), (6e-3, 6e-3, 4e-3), 1e-3)
+    body = ws.Body(base.positions @ Q.T, base.volumes, base.dx)
+
+    def die(name, lo, hi, w):
+        pts, tri = box_mesh(lo, hi)
+        return MeshDie(name, (pts @ Q.T, tri), velocity=tuple(Q @ np.array([0.0, 0.0, w])), ghosts=True)
+
+    dies = [die("bottom", (-1e-2, -1e-2, -1e-2), (2e-2, 2e-2, 0.0), 0.0),
+            die("top", (-1e-2, -1e-2, 4e-3), (2e-2, 2e-2, 1.4e-2), -5.0)]  # fmt: skip
+    sim = ws.Simulation(ws.Scene(body, mat, dies=dies), ws.SolverSettings(dt_max=2e-8))
+    sim.run(steps=steps)
+    return sim.positions() @ Q, sim.die_reaction("top") @ Q
+
+
+def test_ghost_mesh_dies_are_objective():
+    """Rotating the whole problem (body and dies, 37 degrees about (1, 2, 0.5)) rotates the solution: images
+    across tangent planes of any orientation, positions to 1e-12 of dx, the die force to 1e-9."""
+    x0, f0 = _oblique_upsetting(np.eye(3))
+    x1, f1 = _oblique_upsetting(_rotation((1.0, 2.0, 0.5), np.radians(37.0)))
+    assert f0[2] > 0  # the block pushes the upper die up
+    np.testing.assert_allclose(x1, x0, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(f1, f0, rtol=0, atol=1e-9 * abs(f0[2]))
+
+
+def test_a_body_moving_with_an_oblique_ghost_mesh_die_does_not_deform(copper):
+    """Galilean invariance at an oblique die: the images of a body translating with the die move with it."""
+    Q = _rotation((0.3, -1.0, 0.2), 0.6)
+    base = ws.box((0, 0, 0), (4e-3, 4e-3, 4e-3), 1e-3)
+    body = ws.Body(base.positions @ Q.T, base.volumes, base.dx)
+    w = Q @ np.array([0.0, 0.0, -10.0])
+    pts, tri = box_mesh((-1e-2, -1e-2, 4e-3), (1e-2, 1e-2, 1.4e-2))
+    top = MeshDie("top", (pts @ Q.T, tri), velocity=tuple(w), ghosts=True)
+    sim = ws.Simulation(ws.Scene(body, copper, dies=[top], initial_velocity=np.tile(w, (body.count, 1))))
+    sim.run(steps=3)
+    assert np.abs(sim.state.grad_v.numpy()).max() < 1e-9 * 10.0 / 1e-3
+    assert np.abs(sim.die_reaction("top")).max() < 1e-9
+
+
+def test_ghost_mesh_dies_are_checked(copper):
+    body = ws.box((0, 0, 0), (4e-3, 4e-3, 4e-3), 1e-3)
+    pts, tri = box_mesh((-1e-2, -1e-2, 4e-3), (1e-2, 1e-2, 1.4e-2))
+    dies = [MeshDie(f"d{k}", (pts + [0, 0, 1e-3 * k], tri), ghosts=True) for k in range(3)]
+    with pytest.raises(ws.InputError, match="at most two"):
+        ws.Simulation(ws.Scene(body, copper, dies=dies))
+    mixed = [dies[0], FlatDie("floor", point=(0, 0, 0), normal=(0, 0, 1), ghosts=True)]
+    with pytest.raises(ws.InputError, match="do not mix"):
+        ws.Simulation(ws.Scene(body, copper, dies=mixed))
+    with pytest.raises(ws.InputError, match="reference_interval"):
+        ws.Simulation(ws.Scene(body, copper, dies=dies[:1]), ws.SolverSettings(reference_interval=0))
