@@ -49,7 +49,7 @@ def correction_matrix(
     for k in range(count[a]):
         e = neighbours[a, k]
         b = neighbour_index(e)
-        d = xa - image_point(e, X[b], planes)
+        d = xa - image_point(e, a, X[b], planes)
         M += V[b] * wp.outer(wendland_c2_grad(d, h), -d)
         dmin = wp.min(dmin, wp.length(d))
     min_distance[a] = dmin
@@ -88,5 +88,5 @@ def pair_min_distance(
     dmin = wp.float64(1.0e30)
     for k in range(count[a]):
         e = neighbours[a, k]
-        dmin = wp.min(dmin, wp.length(xa - image_point(e, x[neighbour_index(e)], planes)))
+        dmin = wp.min(dmin, wp.length(xa - image_point(e, a, x[neighbour_index(e)], planes)))
     min_distance[a] = dmin

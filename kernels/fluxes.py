@@ -112,32 +112,32 @@ def conservation_rates(
     for k in range(count[a]):
         e = neighbours[a, k]
         b = neighbour_index(e)
-        dX = image_point(e, X[b], planes) - xa
+        dX = image_point(e, a, X[b], planes) - xa
         gw = wendland_c2_grad(-dX, h_smooth)
         VV = Va * V[b]
-        Lb = image_tensor(e, L[b], planes)
-        pair = VV * (PLa * gw + image_tensor(e, P[b], planes) * (Lb * gw))
+        Lb = image_tensor(e, a, L[b], planes)
+        pair = VV * (PLa * gw + image_tensor(e, a, P[b], planes) * (Lb * gw))
         central += pair
         pair_up = wp.vec3d()
         if stab.momentum != 0 or stab.volume != 0:
             gs_norm = VV * wp.length((La + Lb) * gw)
             rho_ave = wp.float64(0.5) * (rho_a + waves.rho0 / J_n[b])
             if stab.momentum != 0:
-                vb = image_velocity(e, v[b], planes) - half_lin * (image_tensor(e, grad_v[b], planes) * dX)
+                vb = image_velocity(e, a, v[b], planes) - half_lin * (image_tensor(e, a, grad_v[b], planes) * dX)
                 jump = vb - (va + half_lin * (Ga * dX))
                 pair_up = momentum_dissipation(gs_norm, rho_ave, wp.normalize(dX), jump, waves)
                 upwind += pair_up
             if stab.volume != 0:
-                pb = p[b] - half_lin * wp.dot(image_vector(e, grad_p[b], planes), dX)
+                pb = p[b] - half_lin * wp.dot(image_vector(e, a, grad_p[b], planes), dX)
                 jump_p = pb - (pa + half_lin * wp.dot(gpa, dX))
                 vol += gs_norm / (wp.float64(2.0) * rho_ave * waves.cp) * jump_p
-        side = die_crossing(e, planes)
+        side = die_crossing(e, a, planes)
         if side == 2:
             g_hi += pair + pair_up
-            power += wp.dot(pair + pair_up, die_velocity(e, planes))
+            power += wp.dot(pair + pair_up, die_velocity(e, a, planes))
         elif side == 1:
             g_lo += pair + pair_up
-            power += wp.dot(pair + pair_up, die_velocity(e, planes))
+            power += wp.dot(pair + pair_up, die_velocity(e, a, planes))
     ghost_force_lo[a] = g_lo
     ghost_force_hi[a] = g_hi
     ghost_power[a] = power

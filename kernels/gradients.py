@@ -37,8 +37,8 @@ def velocity_and_pressure_gradients(
     for k in range(count[a]):
         e = neighbours[a, k]
         b = neighbour_index(e)
-        gw = V[b] * (La * wendland_c2_grad(xa - image_point(e, X[b], planes), h))
-        gv += wp.outer(image_velocity(e, v[b], planes) - va, gw)
+        gw = V[b] * (La * wendland_c2_grad(xa - image_point(e, a, X[b], planes), h))
+        gv += wp.outer(image_velocity(e, a, v[b], planes) - va, gw)
         gp += (p[b] - pa) * gw
     grad_v[a] = gv
     grad_p[a] = gp

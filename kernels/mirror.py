@@ -11,12 +11,13 @@ s (.) X_b + (1 - s) (.) c (c the offsets of the planes crossed), velocity s (.) 
 tensors S A S with S = diag(s): the neighbourhood of a particle near a plane is complete, so its
 kernel sums have full support.
 
-Ghost mesh dies: a particle b within reach of a triangle-mesh die with ``ghosts`` has a tangent plane,
-the nearest point c_b of the die at t_n and the die's normal n_b there (into the workpiece); with bit 25
-the entry names b's image across that plane, R_b (X_b - c_b) + c_b with R_b = I - 2 n_b n_b^T, velocity
-R_b (v_b - w) + w (w the die's velocity) and tensors R_b A R_b, then reflected across the planes of its
-code as above (a die that is symmetric about the symmetry planes, as a quarter model needs, makes the two
-reflections commute).
+Ghost mesh dies: a particle a within a support of a triangle-mesh die with ``ghosts`` has a tangent plane,
+the nearest point c_a of the die at t_n and the die's normal n_a there (into the workpiece). With bit 25
+an entry of a's list names the image of its particle b (reflected across the planes of its code as above)
+across a's own plane: R_a (y - c_a) + c_a with R_a = I - 2 n_a n_a^T, velocity R_a (u - w) + w (w the
+die's velocity) and tensors R_a A R_a: each particle sees its neighbourhood mirrored in its local die
+plane, so the images of two particles near a die edge do not pile up on each other (images across each
+neighbour's own plane would). The image functions therefore take a, the particle whose sum it is.
 """
 
 import warp as wp
@@ -69,11 +70,11 @@ def householder(n: wp.vec3d) -> wp.mat33d:
 
 
 @wp.func
-def die_crossing(entry: wp.int32, planes: MirrorPlanes) -> wp.int32:
+def die_crossing(entry: wp.int32, a: wp.int32, planes: MirrorPlanes) -> wp.int32:
     """2 if the entry's image crosses an upper ghost-die plane (or ghost mesh die 1), 1 a lower one (or ghost
     mesh die 0), 0 none."""
     if is_die_image(entry):
-        return planes.die_slot[entry & INDEX_MASK] + 1
+        return planes.die_slot[a] + 1
     crossed = (entry >> 26) & 7
     upper = (entry >> 29) & 7
     if (crossed & upper & (planes.dies >> 3)) != 0:
@@ -84,11 +85,11 @@ def die_crossing(entry: wp.int32, planes: MirrorPlanes) -> wp.int32:
 
 
 @wp.func
-def die_velocity(entry: wp.int32, planes: MirrorPlanes) -> wp.vec3d:
+def die_velocity(entry: wp.int32, a: wp.int32, planes: MirrorPlanes) -> wp.vec3d:
     """Velocity [m/s] of the ghost-die planes the entry's image crosses (along their axes; 0 elsewhere), or of
     the ghost mesh die."""
     if is_die_image(entry):
-        return planes.die_velocity[planes.die_slot[entry & INDEX_MASK]]
+        return planes.die_velocity[planes.die_slot[a]]
     crossed = (entry >> 26) & 7
     upper = (entry >> 29) & 7
     w = wp.vec3d()
@@ -147,41 +148,42 @@ def reflect_point(s: wp.vec3d, x: wp.vec3d, c: wp.vec3d) -> wp.vec3d:
 
 
 @wp.func
-def image_point(entry: wp.int32, x: wp.vec3d, planes: MirrorPlanes) -> wp.vec3d:
-    """Position [m] of the image of x (the position of the entry's particle) that the neighbour entry names."""
-    if is_die_image(entry):
-        b = entry & INDEX_MASK
-        x = reflect_across(x, planes.die_point[b], planes.die_normal[b])
+def image_point(entry: wp.int32, a: wp.int32, x: wp.vec3d, planes: MirrorPlanes) -> wp.vec3d:
+    """Position [m] of the image of x (the position of the entry's particle) in particle a's list."""
     c = plane_value(image_upper(entry), planes.offset, planes.offset_hi)
-    return reflect_point(image_signs(entry), x, c)
+    y = reflect_point(image_signs(entry), x, c)
+    if is_die_image(entry):
+        y = reflect_across(y, planes.die_point[a], planes.die_normal[a])
+    return y
 
 
 @wp.func
-def image_velocity(entry: wp.int32, v: wp.vec3d, planes: MirrorPlanes) -> wp.vec3d:
-    """Velocity [m/s] of the image: s (.) v + (1 - s) (.) 2 w, w the velocities of the planes crossed (after
-    R (v - w) + w across a ghost mesh die moving at w)."""
-    if is_die_image(entry):
-        b = entry & INDEX_MASK
-        w_die = planes.die_velocity[planes.die_slot[b]]
-        v = reflect_across(v, w_die, planes.die_normal[b])
+def image_velocity(entry: wp.int32, a: wp.int32, v: wp.vec3d, planes: MirrorPlanes) -> wp.vec3d:
+    """Velocity [m/s] of the image: s (.) v + (1 - s) (.) 2 w, w the velocities of the planes crossed (then
+    R_a (u - w) + w across the ghost mesh die of a moving at w)."""
     w = plane_value(image_upper(entry), planes.velocity, planes.velocity_hi)
-    return reflect_point(image_signs(entry), v, w)  # s v + (1 - s) w: -v + 2 w on a reflected axis
+    u = reflect_point(image_signs(entry), v, w)  # s v + (1 - s) w: -v + 2 w on a reflected axis
+    if is_die_image(entry):
+        u = reflect_across(u, planes.die_velocity[planes.die_slot[a]], planes.die_normal[a])
+    return u
 
 
 @wp.func
-def image_vector(entry: wp.int32, g: wp.vec3d, planes: MirrorPlanes) -> wp.vec3d:
-    """Reflected vector (gradients, normals: no plane velocity): S R g."""
+def image_vector(entry: wp.int32, a: wp.int32, g: wp.vec3d, planes: MirrorPlanes) -> wp.vec3d:
+    """Reflected vector (gradients, normals: no plane velocity): R_a S g."""
+    y = wp.cw_mul(image_signs(entry), g)
     if is_die_image(entry):
-        n = planes.die_normal[entry & INDEX_MASK]
-        g = g - wp.float64(2.0) * wp.dot(g, n) * n
-    return wp.cw_mul(image_signs(entry), g)
+        n = planes.die_normal[a]
+        y = y - wp.float64(2.0) * wp.dot(y, n) * n
+    return y
 
 
 @wp.func
-def image_tensor(entry: wp.int32, A: wp.mat33d, planes: MirrorPlanes) -> wp.mat33d:
-    """Reflected tensor S R A R S, S = diag(s) (R = I without a ghost mesh die)."""
-    if is_die_image(entry):
-        R = householder(planes.die_normal[entry & INDEX_MASK])
-        A = R * A * R
+def image_tensor(entry: wp.int32, a: wp.int32, A: wp.mat33d, planes: MirrorPlanes) -> wp.mat33d:
+    """Reflected tensor R_a S A S R_a, S = diag(s) (R_a = I without a ghost mesh die)."""
     s = image_signs(entry)
-    return wp.cw_mul(A, wp.outer(s, s))
+    B = wp.cw_mul(A, wp.outer(s, s))
+    if is_die_image(entry):
+        R = householder(planes.die_normal[a])
+        B = R * B * R
+    return B

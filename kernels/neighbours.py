@@ -7,6 +7,7 @@ the overflow (``max_count`` > K), grows the capacity and rebuilds: never silent 
 
 import warp as wp
 
+from kernels.contact import MeshDie, die_distance
 from kernels.mirror import DIE_IMAGE_FLAG, MirrorPlanes, pack_neighbour, plane_value, reflect_across, reflect_point
 
 wp.set_module_options({"enable_backward": False})
@@ -66,24 +67,39 @@ def image_code_valid(code: wp.int32, planes: MirrorPlanes) -> wp.bool:
     return (hi & ~r) == 0 and (hi & ~planes.axes_hi) == 0 and ((r & ~hi) & ~planes.axes) == 0
 
 
+@wp.func
+def inside_die(slot: wp.int32, x: wp.vec3d, die0: MeshDie, die1: MeshDie) -> wp.bool:
+    """Whether x lies inside the solid of ghost mesh die ``slot`` (0 or 1)."""
+    phi = wp.float64(0.0)
+    if slot == 0:
+        phi, n = die_distance(die0, x)
+    else:
+        phi, n = die_distance(die1, x)
+    return phi < wp.float64(0.0)
+
+
 @wp.kernel
 def append_die_images(
     grid: wp.uint64,
     X: wp.array(dtype=wp.vec3d),
     radius: wp.float64,
     planes: MirrorPlanes,
+    die0: MeshDie,
+    die1: MeshDie,
     capacity: wp.int32,
     neighbours: wp.array2d(dtype=wp.int32),
     count: wp.array(dtype=wp.int32),
     max_count: wp.array(dtype=wp.int32),
 ):
     """Append the images across ghost mesh dies to the lists of :func:`build_neighbour_list`: for a particle a
-    with a die tangent plane, every b with one whose image R_b (X_b - c_b) + c_b (then reflected across the
-    symmetry planes of each image code) lies within the support of X_a and on the die's side of a's own
-    plane. Candidates are searched around a's own image with 1.5 times the support (the tangent planes of a
-    curved die differ over a support)."""
+    with a die tangent plane (c_a, n_a), every particle b (and each of its symmetry-plane images y_b) on the
+    workpiece side of that plane whose reflection R_a (y_b - c_a) + c_a lies within the support of X_a and
+    inside the die solid (at an edge of a die the reflections that would fall outside it, in front of a free
+    surface, are left out). ``die0``, ``die1``: the ghost mesh dies of slots 0 and 1 at t_n (die1 = die0 when
+    there is one)."""
     a = wp.tid()
-    if planes.die_slot[a] < 0:
+    slot = planes.die_slot[a]
+    if slot < 0:
         return
     xa = X[a]
     ca = planes.die_point[a]
@@ -100,17 +116,19 @@ def append_die_images(
                 wp.float64(1 - 2 * ((r >> 2) & 1)),
             )
             c = plane_value(code >> 3, planes.offset, planes.offset_hi)
-            q = reflect_point(s, q0, c)
+            q = reflect_point(s, q0, c)  # the images of b near a are the b near this point
             if wp.length(q - xa) < wp.float64(2.0) * radius:
-                query = wp.hash_grid_query(grid, q, wp.float64(1.5) * radius)
+                query = wp.hash_grid_query(grid, q, radius)
                 b = int(0)
                 while wp.hash_grid_query_next(query, b):
-                    if planes.die_slot[b] >= 0:
-                        img = reflect_point(s, reflect_across(X[b], planes.die_point[b], planes.die_normal[b]), c)
+                    y = reflect_point(s, X[b], c)
+                    if wp.dot(y - ca, na) > wp.float64(0.0):
+                        img = reflect_across(y, ca, na)
                         d = wp.length(img - xa)
-                        if d < radius and d > tiny and wp.dot(img - ca, na) < wp.float64(0.0):
-                            if n < capacity:
-                                neighbours[a, n] = pack_neighbour(b | DIE_IMAGE_FLAG, code)
-                            n += 1
+                        if d < radius and d > tiny:
+                            if inside_die(slot, img, die0, die1):
+                                if n < capacity:
+                                    neighbours[a, n] = pack_neighbour(b | DIE_IMAGE_FLAG, code)
+                                n += 1
     count[a] = n
     wp.atomic_max(max_count, 0, n)

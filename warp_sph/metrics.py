@@ -19,13 +19,12 @@ def _neighbour_positions(sim: Simulation, x: np.ndarray) -> tuple[np.ndarray, np
     lo = np.array(sim.mirror_planes.offset, dtype=float)
     hi = np.array(sim.mirror_planes.offset_hi, dtype=float)
     offset = np.where(np.stack([(upper >> k) & 1 for k in range(3)], axis=-1) == 1, hi, lo)
-    xb = x[nbr]
-    die = ((raw >> DIE_IMAGE_BIT) & 1) == 1  # images across a ghost mesh die's tangent plane (c, n) of b
+    xb = signs * x[nbr] + (1.0 - signs) * offset
+    die = ((raw >> DIE_IMAGE_BIT) & 1) == 1  # then across the ghost mesh die's tangent plane (c, n) of row a
     if die.any():
-        c, n = sim.mirror_planes.die_point.numpy()[nbr[die]], sim.mirror_planes.die_normal.numpy()[nbr[die]]
-        xb = xb.copy()
+        rows = np.broadcast_to(np.arange(raw.shape[0])[:, None], raw.shape)[die]
+        c, n = sim.mirror_planes.die_point.numpy()[rows], sim.mirror_planes.die_normal.numpy()[rows]
         xb[die] -= 2.0 * np.sum((xb[die] - c) * n, axis=-1)[:, None] * n
-    xb = signs * xb + (1.0 - signs) * offset
     valid = np.arange(raw.shape[1])[None, :] < count[:, None]
     return nbr, xb, valid
 

@@ -524,10 +524,11 @@ class Simulation:
                 device=d,
             )
             if self._ghost_mesh:
+                dies = [self._die_structs[self._ghost_mesh[slot]] for slot in (0, min(1, len(self._ghost_mesh) - 1))]
                 wp.launch(
                     neighbours.append_die_images,
                     dim=self.n,
-                    inputs=[self.grid.id, s.X, self.support, self.mirror_planes, self.capacity],
+                    inputs=[self.grid.id, s.X, self.support, self.mirror_planes, *dies, self.capacity],
                     outputs=[self.neighbours, self.count, self.max_count],
                     device=d,
                 )
