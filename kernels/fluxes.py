@@ -88,8 +88,8 @@ def conservation_rates(
     (p_a = dU/dJ, so the second part is minus the rate of stored energy the D^j term causes);
     summed over the particles both parts are sums of squared jumps, so non-negative.
 
-    Flat ghost dies (mirror planes flagged in ``planes.dies``): ghost_force_lo/hi[a] the force [N] of the
-    lower/upper die on a (the pair terms with images across it, central + upwind), ghost_power[a] the
+    Ghost dies (flat: mirror planes flagged in ``planes.dies``; mesh: die images): ghost_force_lo/hi[a] the
+    force [N] of the lower/upper die on a (the pair terms with images across it, central + upwind), ghost_power[a] the
     power [W] of the dies on a, central ghost force . die velocity (the upwind part of the die's power is
     in the dissipation rate, which sums -D . v_a over the ghost pairs too)."""
     a = wp.tid()
@@ -134,10 +134,10 @@ def conservation_rates(
         side = die_crossing(e, a, planes)
         if side == 2:
             g_hi += pair + pair_up
-            power += wp.dot(pair + pair_up, die_velocity(e, a, planes))
+            power += wp.dot(pair, die_velocity(e, a, planes))
         elif side == 1:
             g_lo += pair + pair_up
-            power += wp.dot(pair + pair_up, die_velocity(e, a, planes))
+            power += wp.dot(pair, die_velocity(e, a, planes))
     ghost_force_lo[a] = g_lo
     ghost_force_hi[a] = g_hi
     ghost_power[a] = power

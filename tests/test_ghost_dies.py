@@ -145,3 +145,19 @@ def test_ghost_die_friction_never_exceeds_the_shear_yield_stress():
     assert tresca == pytest.approx(stick, rel=1e-12)
     coulomb, _, _ = _upset_flat_block({"mu": 0.3})
     assert 1.05 * free < coulomb < stick
+
+
+def test_the_ledger_closes_when_a_ghost_die_comes_into_contact():
+    """A ghost die starting 1 mm (one dx) above the block comes into contact at 10 m/s: the images act from a
+    support away, with a large velocity jump, so the upwind terms of the ghost pairs are large. The die's work
+    is its central pair force times its velocity (the upwind part is the dissipation's): the ledger closes
+    within 1% (measured 0.3%; with the upwind part in the die's work the error was 22-99%)."""
+    mat = ws.Material.copper()
+    body = ws.box((0, 0, 0), (6e-3, 6e-3, 4e-3), 1e-3, symmetry=[("x", 0.0), ("y", 0.0), ("z", 0.0)])
+    v_die, u_die = smoothstep_ramp(10.0, 10e-6)
+    top = FlatDie("top", (0, 0, 5e-3), (0, 0, -1), velocity=lambda t: (0, 0, -v_die(t)), ghosts=True)
+    sim = ws.Simulation(ws.Scene(body, mat, dies=[top]))
+    sim.run(end_time=10e-6 + (1.2e-3 - u_die(10e-6)) / 10.0)
+    e = sim.energies()
+    assert e["external"] > 0.5 * e["plastic"] > 0
+    assert abs(e["balance_error"]) < 0.01 * e["external"], f"balance {e['balance_error'] / e['external']:.2%}"
