@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # GPU batches (each fits one device call of 600 s). Run after sourcing .gpu/b/install.sh, or with
-# PYTHONPATH=/tmp/wsph/site:$PWD on a warm machine.  Usage: bash bench/gpu_batch.sh A|B|...|L
+# PYTHONPATH=/tmp/wsph/site:$PWD on a warm machine.  Usage: bash bench/gpu_batch.sh A|B|...|N
 # Every piece has its own timeout and writes into $OUT as it goes, so a cut-off call still returns data.
 set -o pipefail
 export PYTHONUNBUFFERED=1
@@ -110,6 +110,21 @@ L)  # session 4: the ghost-die plate at dx = 2 mm, mu 0.1 at time scale 100; the
   left=$((${BUDGET:-585} - SECONDS)); [ $left -gt 30 ] && timeout $left python scenes/necking_bar.py --device cuda:0 \
     --dx $(python -c "print(6.413e-3/16)") --time-scale 3 --frames 0 --quiet --out "$OUT/necking_n16_ts3" 2>&1 | q | tee -a "$OUT/necking.log"
   pack ;;
+M)  # session 5 (after the friction cap and the ghost-die work fix): the ghost-die plate at dx = 2 mm with friction
+  for mu in 0.1 0.3; do
+    timeout 200 python scenes/plate_forging.py --device cuda:0 --dx 2e-3 --time-scale 100 --mu $mu --ghost-dies --frames 0 \
+      --quiet --out "$OUT/plate_dx2_ghost_mu$mu" 2>&1 | q | tee -a "$OUT/plate.log"; pack
+  done
+  left=$((585 - SECONDS)); [ $left -gt 30 ] && timeout $left python scenes/complex_die_forging.py --device cuda:0 --dx 1e-3 \
+    --time-scale 100 --ghost-dies --frames 0 --no-snapshots --quiet --out "$OUT/hub_dx1mm_ghost" 2>&1 | q | tee -a "$OUT/hub.log"
+  pack ;;
+N)  # session 5: the necking bar r0/16 at time scale 1 in pieces (--resume from the checkpoint carried in necking_ts1/):
+    # call with carry ["necking_ts1"] after copying the returned folder there; each call adds ~560 s
+  d=necking_ts1; mkdir -p $d
+  r=""; [ -f $d/checkpoint.npz ] && r="--resume"
+  timeout 560 python scenes/necking_bar.py --device cuda:0 --dx $(python -c "print(6.413e-3/16)") --time-scale 1 --frames 0 \
+    --quiet --checkpoint-minutes 2 --out $d $r 2>&1 | q | tee -a "$OUT/necking.log"
+  cp -r $d "$OUT/" ;;
 H)  # a short call: the Taylor bar x3, then the ghost-die plate (frictionless, dx = 2 mm, time scale 100)
   bash "$0" E
   left=$((175 - SECONDS)); [ $left -gt 20 ] && timeout $left python scenes/plate_forging.py --device cuda:0 --dx 2e-3 \
