@@ -28,7 +28,7 @@ B)  # issue 8 checks: soak, determinism, memory limit; plate forging at dx = 2 m
   timeout 90 python validation/gpu_checks.py memory --device cuda:0 2>&1 | q | tee "$OUT/memory.json"
   timeout 150 python validation/gpu_checks.py soak --device cuda:0 --steps 100000 --out "$OUT/soak" 2>&1 | q | tee "$OUT/soak.log"
   for mu in 0 0.1 0.3; do
-    timeout 90 python scenes/plate_forging.py --device cuda:0 --dx 2e-3 --time-scale 100 --mu $mu --frames 4 \
+    timeout 90 python scenes/plate_forging.py --device cuda:0 --dx 2e-3 --time-scale 100 --mu $mu --no-ghost-dies --frames 4 \
       --quiet --out "$OUT/plate_dx2_mu$mu" 2>&1 | q | tee -a "$OUT/plate.log"
   done
   tar czf "$OUT/plate.tgz" -C "$OUT" $(cd "$OUT" && ls -d plate_dx2_*) && rm -rf "$OUT"/plate_dx2_* ;;

@@ -6,10 +6,10 @@ x = 0 and y = 0) with the full height, on a fixed flat die; the upper die moves 
 stroke. Coulomb friction mu on both dies (default 0.1; 0 frictionless, inf sticking), or a
 Tresca friction factor m (``--friction-factor``).
 
-Dies: kinematic contact with a particle layer on each die face (default), or ``--ghost-dies``: the
-faces as moving mirror planes (full kernel support at the loaded faces, a cell-centred disc; Coulomb
-friction from the ghost normal force), which carries the full stroke without the collapse of the time
-step that the one-sided second layer causes with contact (docs/VALIDATION.md §4).
+Dies: ghost dies (default): the faces as moving mirror planes (full kernel support at the loaded faces, a
+cell-centred disc; friction min(mu p, k), or m k, from the ghost normal force), which carry the full
+stroke, or ``--no-ghost-dies``: kinematic contact with a particle layer on each die face, where the
+one-sided second layer is squeezed and the time step collapses (docs/VALIDATION.md §4).
 
 Time scaling: ``--time-scale S`` multiplies the die speed by S and divides the end time by S
 (the same stroke); inertia is negligible as long as kinetic/internal energy stays small, which
@@ -21,12 +21,13 @@ force and energies for the full disc; the balance error a fraction of the work p
 (OUT/particles.pvd), OUT/summary.json with the pressure checkerboard index, OUT/force_stroke.png
 against the slab-method reference, and pressure / PEEQ snapshots at the paper's four times.
 
-    python scenes/plate_forging.py --device cpu --dx 5e-3 --time-scale 100 --out results/plate
-    python scenes/plate_forging.py --device cpu --dx 4e-3 --time-scale 100 --ghost-dies --out results/plate_ghost
+    python scenes/plate_forging.py --device cpu --dx 4e-3 --time-scale 100 --out results/plate
+    python scenes/plate_forging.py --device cpu --dx 5e-3 --time-scale 100 --no-ghost-dies --out results/plate_contact
 """
 
 from __future__ import annotations
 
+import argparse
 import math
 import sys
 from pathlib import Path
@@ -72,9 +73,11 @@ def parser():
     p.add_argument("--no-volume-dissipation", action="store_true", help="switch the D^j term off")
     p.add_argument(
         "--ghost-dies",
-        action="store_true",
-        help="dies by mirror ghosts (full kernel support at the faces; a cell-centred disc; Coulomb --mu on the "
-        "particles the ghosts press on the faces) instead of kinematic contact with a particle layer on each face",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="dies by mirror ghosts (full kernel support at the faces; a cell-centred disc; friction min(mu p, k) "
+        "or m k on the particles the ghosts press on the faces); --no-ghost-dies: kinematic contact with a "
+        "particle layer on each face (its second layer is squeezed and the time step collapses, VALIDATION §4)",
     )
     return p
 

@@ -111,6 +111,8 @@ def plot(runs: list[tuple[dict[str, object], dict[str, np.ndarray]]], ref: dict[
         for r, h in runs:
             if r["reference"] == law:
                 lab = f"dx {r['dx_mm']:g} mm, ts {r['time_scale']:g} ({r['device']})"
+                if str(r["run"]).endswith("_before_cap"):  # a run of session 4 before the friction cap at k
+                    lab += ", no cap at k"
                 ax.plot(1e3 * h["stroke"], 1e-6 * h["die_force"], lw=1.2, label=lab)
         top = max(1e-6 * h["die_force"].max() for r, h in runs if r["reference"] == law)
         ax.set_ylim(0, 1.15 * max(top, ref[law][-1]))
