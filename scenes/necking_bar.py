@@ -18,12 +18,20 @@ smoothly over the first 10% of the stroke). ``--time-scale S`` multiplies the sp
 divides the end time by S; the history records kinetic energy and plastic work so that a run
 shows whether it stayed quasi-static (kinetic energy below 1% of plastic work).
 
-Writes OUT/history.csv (step,time,end_displacement,neck_radius,force,kinetic_energy,
+Writes OUT/history.csv (step,time,end_displacement,neck_radius,neck_radius_layer,force,kinetic_energy,
 internal_energy,plastic_work,external_work,contact_dissipation,numerical_dissipation,
 energy_balance_error,ke_over_ie; m, N, J; force and energies for the full bar), ParaView frames
 (OUT/particles.pvd), OUT/summary.json and OUT/neck_radius.png against the FE reference.
 
     python scenes/necking_bar.py --device cpu --dx 1e-3 --out results/necking
+
+The neck radius is the radius of the cross-section *at* the mid-plane (what the FE reference
+reports: its surface node on z = 0). The particles give the mean cross-section of each layer
+(its volume over its current thickness); ``neck_radius`` fits A(z) = A0 + a z^2 to the mean
+areas of the two layers next to the mid-plane (exactly, as means over each layer) and reports
+sqrt(4 A0 / pi); ``neck_radius_layer`` is the mean of the first layer alone, which reads high
+once the neck is sharp: the first layer is stretched ~10x along the axis at 7 mm and averages
+the section over a length comparable to the neck itself.
 """
 
 from __future__ import annotations
@@ -57,7 +65,7 @@ STROKE = 7e-3  # end displacement of the half bar [m]
 BASE_SPEED = 1.0  # [m/s] nominal pulling speed
 GRIP_LAYERS = 3  # particle layers beyond the end face, moved with it (>= 2h / dx)
 REFERENCE = Path(__file__).resolve().parent / "reference" / "necking_fe_clamped.csv"
-COLUMNS = ["step", "time", "end_displacement", "neck_radius", "force", *ENERGY_COLUMNS]
+COLUMNS = ["step", "time", "end_displacement", "neck_radius", "neck_radius_layer", "force", *ENERGY_COLUMNS]
 
 
 def radius(z: np.ndarray) -> np.ndarray:
@@ -133,16 +141,19 @@ def build(args) -> tuple[ws.Simulation, float, callable]:
     sim = ws.Simulation(ws.Scene(body, mat, prescribed=[pulled], name="necking_bar"), settings)
 
     z0 = body.positions[:, 2]
-    layer = z0 < z0.min() + 1e-6 * args.dx  # the particle layer next to the mid-plane
+    heights = np.unique(np.round(z0 / (1e-6 * args.dx)))[:2] * 1e-6 * args.dx
+    first = [np.abs(z0 - zk) < 1e-5 * args.dx for zk in heights]  # the two layers next to the mid-plane
 
     def row(s: ws.Simulation) -> dict[str, float]:
-        z = s.positions()[layer, 2]
-        area = float(np.sum(s.volumes()[layer])) / (2.0 * float(np.mean(z)))  # quarter section [m^2]
+        z, V = s.positions()[:, 2], s.volumes()
+        zm = np.array([np.mean(z[first[k]]) for k in range(2)])
+        vol = np.array([np.sum(V[first[k]]) for k in range(2)])
         return {
             "step": s.step_count,
             "time": s.t,
             "end_displacement": u_end(s.t),
-            "neck_radius": float(np.sqrt(4.0 * area / np.pi)),
+            "neck_radius": midplane_radius(zm, vol),
+            "neck_radius_layer": float(np.sqrt(4.0 * vol[0] / (2.0 * zm[0]) / np.pi)),
             "force": 4.0 * float(s.reaction("end")[2]),
             **energy_row(s, 8.0),
         }
@@ -150,6 +161,25 @@ def build(args) -> tuple[ws.Simulation, float, callable]:
     end_time = full_time if args.end_time is None else min(args.end_time, full_time)
     sim.layer_ids = np.rint((z0 - z0.min()) / dz).astype(int)  # for radius_profile
     return sim, end_time, row
+
+
+def midplane_radius(zm: np.ndarray, vol: np.ndarray) -> float:
+    """Radius [m] of the cross-section on the mid-plane z = 0 from the two particle layers next to it.
+
+    ``zm`` are the layers' current mean heights [m] (z = 0 the mid-plane, a symmetry plane), ``vol``
+    their volumes [m^3] (any fixed fraction of the full section: a quarter here). Layer k spans
+    [e_k, e_{k+1}] with e_0 = 0, e_1 = (zm_0 + zm_1)/2, e_2 = e_1 + 2 (zm_1 - e_1). The section
+    area A(z) = A0 + a z^2 (even in z by the symmetry) is fitted so that its mean over each layer
+    equals the layer's volume over its thickness; the radius is that of the full section of area
+    A0 scaled as ``vol`` (4 A0 / pi for a quarter)."""
+    e = np.array([0.0, 0.5 * (zm[0] + zm[1]), 0.0])
+    e[2] = e[1] + 2.0 * (zm[1] - e[1])
+    width = np.diff(e)
+    mean_area = vol / width
+    mean_z2 = np.diff(e**3) / (3.0 * width)  # the mean of z^2 over each layer
+    a = (mean_area[1] - mean_area[0]) / (mean_z2[1] - mean_z2[0])
+    a0 = mean_area[0] - a * mean_z2[0]
+    return float(np.sqrt(4.0 * max(a0, 0.0) / np.pi))
 
 
 def radius_profile(sim: ws.Simulation) -> tuple[np.ndarray, np.ndarray]:
