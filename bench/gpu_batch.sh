@@ -125,6 +125,25 @@ N)  # session 5: the necking bar r0/16 at time scale 1 in pieces (--resume from 
   timeout 560 python scenes/necking_bar.py --device cuda:0 --dx $(python -c "print(6.413e-3/16)") --time-scale 1 --frames 0 \
     --quiet --checkpoint-minutes 2 --out $d $r 2>&1 | q | tee -a "$OUT/necking.log"
   cp -r $d "$OUT/" ;;
+O)  # session 5: independent runs side by side on the one GPU (each process is launch-bound at these sizes), resumed
+    # from gpu_runs/ (git-ignored, kept on a warm machine) when called again; BUDGET seconds per call (default 560)
+  d=gpu_runs; mkdir -p $d; B=${BUDGET:-560}
+  job() { local name=$1; shift; local r=""; [ -f $d/$name/checkpoint.npz ] && r="--resume"
+    [ -f $d/$name/summary.json ] && grep -q '"completed"' $d/$name/summary.json && return
+    timeout $B "$@" --frames 0 --quiet --checkpoint-minutes 1 --out $d/$name $r >> $d/$name.log 2>&1; }
+  necking() { job necking_n$1_ts$2 python scenes/necking_bar.py --device cuda:0 --dx $(python -c "print(6.413e-3/$1)") \
+    --time-scale $2; }
+  necking 16 1 & necking 20 3 & necking 16 3 & necking 12 3 &
+  for dx in 1.25 1.0; do job hub_dx${dx}_ghost python scenes/complex_die_forging.py --device cuda:0 --dx ${dx}e-3 \
+    --time-scale 100 --ghost-dies & done
+  (for n in 8 12 16; do for sec in rings square; do
+     job taylor_ghost_${sec}_n$n python scenes/taylor_bar.py --device cuda:0 --dx $(python -c "print(3.2e-3/$n)") \
+       --face ghost --section $sec --no-snapshots; done; done) &
+  wait
+  nvidia-smi --query-gpu=utilization.gpu,memory.used --format=csv >> "$OUT/gpu.txt"
+  tail -n 3 $d/*.log > "$OUT/tails.txt"
+  (cd $d && tar czf "$OUT/runs.tgz" --exclude='checkpoint.npz' --exclude='*.png' *)
+  [ -f $d/necking_n16_ts1/checkpoint.npz ] && (cd $d && tar czf "$OUT/ckpt_necking_n16_ts1.tgz" necking_n16_ts1/checkpoint.npz) ;;
 H)  # a short call: the Taylor bar x3, then the ghost-die plate (frictionless, dx = 2 mm, time scale 100)
   bash "$0" E
   left=$((175 - SECONDS)); [ $left -gt 20 ] && timeout $left python scenes/plate_forging.py --device cuda:0 --dx 2e-3 \

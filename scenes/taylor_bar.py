@@ -84,6 +84,13 @@ def parser():
         "the FE references: Simo 1992, Foulk et al. 2021); 'ghost' the wall as a ghost die (mirror images: "
         "full kernel support at the face, bonded and frictionless, the FE condition; a cell-centred bar)",
     )
+    p.add_argument(
+        "--section",
+        choices=["square", "rings"],
+        default="square",
+        help="cross-section layout of the particles: a square lattice cut by the circle, or rings (the rim a "
+        "ring of hoop neighbours; docs/VALIDATION.md section 6)",
+    )
     p.add_argument("--no-snapshots", action="store_true", help="skip the PEEQ snapshots (pyvista, offscreen)")
     return p
 
@@ -102,7 +109,7 @@ def build(args) -> tuple[ws.Simulation, float, Callable[[ws.Simulation], dict[st
     if not (args.speed > 0 and math.isfinite(args.speed)):
         raise InputError(f"--speed {args.speed} must be a positive impact speed in m/s.")
     ghost = args.face == "ghost"
-    body = ws.cylinder(R0, (0.0, L0), args.dx, sector="quarter", node_z=[] if ghost else [0.0])
+    body = ws.cylinder(R0, (0.0, L0), args.dx, sector="quarter", node_z=[] if ghost else [0.0], section=args.section)
     x0 = body.positions
     z0 = x0[:, 2]
     foot = z0 < z0.min() + 1e-6 * args.dx  # the layer on the impact face

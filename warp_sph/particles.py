@@ -196,6 +196,7 @@ def cylinder(
     node_z: Sequence[float] = (),
     exact_volume: bool = True,
     plane_layer: bool = False,
+    section: str = "square",
 ) -> Body:
     """Lattice fill of a cylinder around the z axis [m].
 
@@ -212,6 +213,10 @@ def cylinder(
         exact_volume: Scale volumes so their sum is the exact volume of the shape.
         plane_layer: Put a constrained particle layer on the symmetry planes instead of offsetting
             the lattice by dx/2 from them (mirror images).
+        section: Cross-section layout: ``"square"`` (a square lattice cut by the circle) or ``"rings"``
+            (rings at radii (i + 1/2) dr, dr ~ dx, each with particles ~dx apart along the hoop and
+            equal shares of the ring's area: the outline is a ring of neighbours, where a square
+            lattice leaves the rim as separate corner points).
     """
     rfun = radius if callable(radius) else (lambda z, r=float(radius): np.full_like(z, r))
     z0, z1 = map(float, z_range)
@@ -234,28 +239,59 @@ def cylinder(
         planes.append(SymmetryPlane("y", 0.0))
     if sector == "quarter":
         planes.append(SymmetryPlane("x", 0.0))
-    n = int(math.floor(rmax / dx + 1e-9))
-    shift = 0.0 if plane_layer else 0.5  # mirror images: the lattice sits dx/2 off the planes
-    xs = dx * (np.arange(0, n + 1) + shift) if sector == "quarter" else dx * np.arange(-n, n + 1)
-    ys = dx * (np.arange(0, n + 1) + shift) if sector != "full" else dx * np.arange(-n, n + 1)
+    if section not in ("square", "rings"):
+        raise InputError(f"cylinder section '{section}' unknown: use 'square' or 'rings'.")
+    if section == "rings" and plane_layer:
+        raise InputError("cylinder section 'rings' needs mirror-image symmetry planes: leave plane_layer off.")
     layers = (planes if plane_layer else []) + end_layers
     zmirrors = [] if plane_layer else [p for p in planes if p.axis == "z"]
     zc = _axis_coordinates(z0, z1, dx, _face_kind(2, z0, dx, layers, zmirrors), _face_kind(2, z1, dx, layers, zmirrors))
-    g = np.meshgrid(xs, ys, zc, indexing="ij")
-    pts = np.stack([c.ravel() for c in g], axis=1)
+    if section == "rings":
+        xy, area = _ring_section(rmax, dx, sector)
+    else:
+        n = int(math.floor(rmax / dx + 1e-9))
+        shift = 0.0 if plane_layer else 0.5  # mirror images: the lattice sits dx/2 off the planes
+        xs = dx * (np.arange(0, n + 1) + shift) if sector == "quarter" else dx * np.arange(-n, n + 1)
+        ys = dx * (np.arange(0, n + 1) + shift) if sector != "full" else dx * np.arange(-n, n + 1)
+        gx, gy = np.meshgrid(xs, ys, indexing="ij")
+        xy = np.stack([gx.ravel(), gy.ravel()], axis=1)
+        xy = xy[np.hypot(xy[:, 0], xy[:, 1]) <= rmax + 1e-9 * dx]
+        area = np.full(len(xy), dx * dx)
+    pts = np.concatenate([np.column_stack([xy, np.full(len(xy), z)]) for z in zc])
+    area = np.tile(area, len(zc))
     # one cross-section lattice of the largest radius for every layer, then each layer scaled
     # radially to r(z) (volumes by (r/rmax)^2): a taper far smaller than dx (the necking
     # imperfection) is represented exactly instead of being lost to the staircase of a lattice
-    inside = np.hypot(pts[:, 0], pts[:, 1]) <= rmax + 1e-9 * dx
-    pts = pts[inside]
     scale = np.asarray(rfun(pts[:, 2]), dtype=float) / rmax
     pts[:, :2] *= scale[:, None]
-    vol = dx**3 * _plane_share(pts, layers, dx) * scale**2
+    vol = dx * area * _plane_share(pts, layers, dx) * scale**2
     if exact_volume:
         frac = {"full": 1.0, "half": 0.5, "quarter": 0.25}[sector]
         exact = frac * math.pi * float(np.trapezoid(rs**2, zs))
         vol *= exact / vol.sum()
     return Body(pts, vol, dx, planes, plane_layer)
+
+
+def _ring_section(radius: float, dx: float, sector: str) -> tuple[np.ndarray, np.ndarray]:
+    """Cross-section points (x, y) [m] of a disc of ``radius`` on rings, and their areas [m^2].
+
+    Ring i lies at (i + 1/2) dr, dr = radius / round(radius / dx), and carries m_i ~ 2 pi r_i / dx
+    points of the full circle at equal angles, each with an equal share of the annulus
+    [i dr, (i + 1) dr]; in a half or quarter sector the points sit at half steps from the planes
+    y = 0 and x = 0, so that their mirror images complete the full ring with the same spacing."""
+    n_rings = max(1, round(radius / dx))
+    dr = radius / n_rings
+    share = {"full": 1, "half": 2, "quarter": 4}[sector]
+    span = 2.0 * math.pi / share
+    xy, area = [], []
+    for i in range(n_rings):
+        r = (i + 0.5) * dr
+        m = max(1, round(2.0 * math.pi * r / dx / share))  # points in the sector
+        offset = 0.0 if sector == "full" else 0.5
+        theta = span * (np.arange(m) + offset) / m
+        xy.append(np.column_stack([r * np.cos(theta), r * np.sin(theta)]))
+        area.append(np.full(m, span * 0.5 * ((i + 1) ** 2 - i**2) * dr * dr / m))
+    return np.concatenate(xy), np.concatenate(area)
 
 
 def mesh_volume(points: np.ndarray, triangles: np.ndarray) -> float:
