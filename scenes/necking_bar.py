@@ -18,20 +18,19 @@ smoothly over the first 10% of the stroke). ``--time-scale S`` multiplies the sp
 divides the end time by S; the history records kinetic energy and plastic work so that a run
 shows whether it stayed quasi-static (kinetic energy below 1% of plastic work).
 
-Writes OUT/history.csv (step,time,end_displacement,neck_radius,neck_radius_layer,force,kinetic_energy,
+Writes OUT/history.csv (step,time,end_displacement,neck_radius,neck_radius_stretch,force,kinetic_energy,
 internal_energy,plastic_work,external_work,contact_dissipation,numerical_dissipation,
 energy_balance_error,ke_over_ie; m, N, J; force and energies for the full bar), ParaView frames
 (OUT/particles.pvd), OUT/summary.json and OUT/neck_radius.png against the FE reference.
 
     python scenes/necking_bar.py --device cpu --dx 1e-3 --out results/necking
 
-The neck radius is the radius of the cross-section *at* the mid-plane (what the FE reference
-reports: its surface node on z = 0). The particles give the mean cross-section of each layer
-(its volume over its current thickness); ``neck_radius`` fits A(z) = A0 + a z^2 to the mean
-areas of the two layers next to the mid-plane (exactly, as means over each layer) and reports
-sqrt(4 A0 / pi); ``neck_radius_layer`` is the mean of the first layer alone, which reads high
-once the neck is sharp: the first layer is stretched ~10x along the axis at 7 mm and averages
-the section over a length comparable to the neck itself.
+The neck radius is that of the cross-section on the mid-plane (what the FE reference reports: its
+surface node on z = 0). The particles give the volume of each layer, not the section at a point:
+``neck_radius`` is the first layer's mean section (its volume over its current thickness, the
+measure of every study so far), ``neck_radius_stretch`` the section on the mid-plane from the
+axial stretch there (the odd cubic z(Z) through the two layers next to it). Both read high once
+the neck is sharper than a layer: ``validation/neck_sampling.py`` measures by how much.
 """
 
 from __future__ import annotations
@@ -65,7 +64,7 @@ STROKE = 7e-3  # end displacement of the half bar [m]
 BASE_SPEED = 1.0  # [m/s] nominal pulling speed
 GRIP_LAYERS = 3  # particle layers beyond the end face, moved with it (>= 2h / dx)
 REFERENCE = Path(__file__).resolve().parent / "reference" / "necking_fe_clamped.csv"
-COLUMNS = ["step", "time", "end_displacement", "neck_radius", "neck_radius_layer", "force", *ENERGY_COLUMNS]
+COLUMNS = ["step", "time", "end_displacement", "neck_radius", "neck_radius_stretch", "force", *ENERGY_COLUMNS]
 
 
 def radius(z: np.ndarray) -> np.ndarray:
@@ -152,8 +151,8 @@ def build(args) -> tuple[ws.Simulation, float, callable]:
             "step": s.step_count,
             "time": s.t,
             "end_displacement": u_end(s.t),
-            "neck_radius": midplane_radius(zm, vol),
-            "neck_radius_layer": float(np.sqrt(4.0 * vol[0] / (2.0 * zm[0]) / np.pi)),
+            "neck_radius": float(np.sqrt(4.0 * vol[0] / (2.0 * zm[0]) / np.pi)),
+            "neck_radius_stretch": midplane_radius(heights, zm, vol),
             "force": 4.0 * float(s.reaction("end")[2]),
             **energy_row(s, 8.0),
         }
@@ -163,23 +162,20 @@ def build(args) -> tuple[ws.Simulation, float, callable]:
     return sim, end_time, row
 
 
-def midplane_radius(zm: np.ndarray, vol: np.ndarray) -> float:
-    """Radius [m] of the cross-section on the mid-plane z = 0 from the two particle layers next to it.
+def midplane_radius(z_ref: np.ndarray, z_now: np.ndarray, vol: np.ndarray) -> float:
+    """Radius [m] of the cross-section on the mid-plane from the two particle layers next to it.
 
-    ``zm`` are the layers' current mean heights [m] (z = 0 the mid-plane, a symmetry plane), ``vol``
-    their volumes [m^3] (any fixed fraction of the full section: a quarter here). Layer k spans
-    [e_k, e_{k+1}] with e_0 = 0, e_1 = (zm_0 + zm_1)/2, e_2 = e_1 + 2 (zm_1 - e_1). The section
-    area A(z) = A0 + a z^2 (even in z by the symmetry) is fitted so that its mean over each layer
-    equals the layer's volume over its thickness; the radius is that of the full section of area
-    A0 scaled as ``vol`` (4 A0 / pi for a quarter)."""
-    e = np.array([0.0, 0.5 * (zm[0] + zm[1]), 0.0])
-    e[2] = e[1] + 2.0 * (zm[1] - e[1])
-    width = np.diff(e)
-    mean_area = vol / width
-    mean_z2 = np.diff(e**3) / (3.0 * width)  # the mean of z^2 over each layer
-    a = (mean_area[1] - mean_area[0]) / (mean_z2[1] - mean_z2[0])
-    a0 = mean_area[0] - a * mean_z2[0]
-    return float(np.sqrt(4.0 * max(a0, 0.0) / np.pi))
+    Layer k lies at the reference height ``z_ref[k]`` = (k + 1/2) dZ and the current mean height
+    ``z_now[k]`` [m] (z = 0 the mid-plane, a symmetry plane, so z(Z) is odd); ``vol`` are the layers'
+    current volumes [m^3] (any fixed fraction of the section: a quarter here). The axial stretch on
+    the mid-plane is dz/dZ(0) = c1 of the odd cubic z(Z) = c1 Z + c3 Z^3 through the two layers, and
+    the section area there is vol[0] / (dZ c1), so the radius of the full section is
+    sqrt(4 vol[0] / (dZ c1) / pi) for a quarter. (The first layer's mean, vol[0] / (2 z_now[0]),
+    is the same with the linear z(Z) = c1 Z through one layer.)"""
+    Z0, Z1 = float(z_ref[0]), float(z_ref[1])
+    c1 = (z_now[0] * Z1**3 - z_now[1] * Z0**3) / (Z0 * Z1**3 - Z1 * Z0**3)
+    dZ = Z1 - Z0
+    return float(np.sqrt(4.0 * vol[0] / (dZ * c1) / np.pi))
 
 
 def radius_profile(sim: ws.Simulation) -> tuple[np.ndarray, np.ndarray]:

@@ -40,3 +40,20 @@ def test_coarse_necking_bar_necks_at_the_mid_plane(tmp_path):
     assert 70e3 < peak < 85e3, f"peak force {peak / 1e3:.1f} kN"
     assert hist["force"][-1] < 0.95 * peak
     assert (tmp_path / "history.csv").exists() and (tmp_path / "particles.pvd").exists()
+
+
+def test_mid_plane_radius_is_exact_for_a_uniform_stretch_and_converges_on_a_smooth_neck():
+    """The neck-radius estimators (issue 3) against exact sections: a uniformly stretched bar, and the smooth
+    necks of validation/neck_sampling.py, whose true minimum radius is known."""
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "validation"))
+    import neck_sampling
+
+    r, lam, dZ = 2.0e-3, 1.7, 0.25e-3  # a bar of radius r stretched uniformly by lam (isochoric)
+    z_ref = dZ * np.array([0.5, 1.5])
+    vol = np.full(2, 0.25 * np.pi * r * r * dZ)  # quarter layers; the current radius is r / sqrt(lam)
+    est = necking_bar.midplane_radius(z_ref, lam * z_ref, vol)
+    assert abs(est / (r / np.sqrt(lam)) - 1.0) < 1e-12
+    # the FE neck at u = 6 mm (0.507 r0), half-width r0: second order in dZ, within 0.3% at 16 across the radius
+    e16, e32 = (neck_sampling.sample(0.507, 1.0, n) for n in (16, 32))
+    assert 0.0 < e16["stretch_error"] < 0.003 and e16["stretch_error"] < e16["layer_error"] < 0.01
+    assert e32["stretch_error"] < e16["stretch_error"] / 4 and e32["layer_error"] < e16["layer_error"] / 3
