@@ -89,7 +89,8 @@ def parser():
         choices=["square", "rings"],
         default="square",
         help="cross-section layout of the particles: a square lattice cut by the circle, or rings (the rim a "
-        "ring of hoop neighbours; docs/VALIDATION.md section 6)",
+        "ring of hoop neighbours; experimental: with the ghost wall it went unstable at 8 or more particles across "
+        "the radius, docs/VALIDATION.md section 6)",
     )
     p.add_argument("--no-snapshots", action="store_true", help="skip the PEEQ snapshots (pyvista, offscreen)")
     return p
