@@ -48,7 +48,16 @@ class MirrorPlanes:
     die_slot: wp.array(dtype=wp.int32)  # per particle: the ghost mesh die (0 or 1) whose plane it has, -1 none
     die_point: wp.array(dtype=wp.vec3d)  # per particle: nearest point c of that die at t_n [m]
     die_normal: wp.array(dtype=wp.vec3d)  # per particle: the die's unit normal there, into the workpiece
-    die_velocity: wp.array(dtype=wp.vec3d)  # per ghost mesh die: its velocity [m/s]
+    mesh_velocity_0: wp.vec3d  # velocity of ghost mesh die 0 [m/s] (by value: set per stage, no copy)
+    mesh_velocity_1: wp.vec3d  # velocity of ghost mesh die 1 [m/s]
+
+
+@wp.func
+def mesh_die_velocity(planes: MirrorPlanes, slot: wp.int32) -> wp.vec3d:
+    """Velocity of ghost mesh die ``slot`` (0 or 1) [m/s]."""
+    if slot == 1:
+        return planes.mesh_velocity_1
+    return planes.mesh_velocity_0
 
 
 @wp.func
@@ -89,7 +98,7 @@ def die_velocity(entry: wp.int32, a: wp.int32, planes: MirrorPlanes) -> wp.vec3d
     """Velocity [m/s] of the ghost-die planes the entry's image crosses (along their axes; 0 elsewhere), or of
     the ghost mesh die."""
     if is_die_image(entry):
-        return planes.die_velocity[planes.die_slot[a]]
+        return mesh_die_velocity(planes, planes.die_slot[a])
     crossed = (entry >> 26) & 7
     upper = (entry >> 29) & 7
     w = wp.vec3d()
@@ -164,7 +173,7 @@ def image_velocity(entry: wp.int32, a: wp.int32, v: wp.vec3d, planes: MirrorPlan
     w = plane_value(image_upper(entry), planes.velocity, planes.velocity_hi)
     u = reflect_point(image_signs(entry), v, w)  # s v + (1 - s) w: -v + 2 w on a reflected axis
     if is_die_image(entry):
-        u = reflect_across(u, planes.die_velocity[planes.die_slot[a]], planes.die_normal[a])
+        u = reflect_across(u, mesh_die_velocity(planes, planes.die_slot[a]), planes.die_normal[a])
     return u
 
 

@@ -296,7 +296,8 @@ class Simulation:
         mp.die_slot = wp.full(size, -1, dtype=wp.int32, device=d)
         mp.die_point = wp.zeros(size, dtype=wp.vec3d, device=d)
         mp.die_normal = wp.zeros(size, dtype=wp.vec3d, device=d)
-        mp.die_velocity = wp.zeros(2, dtype=wp.vec3d, device=d)
+        mp.mesh_velocity_0 = wp.vec3d(0.0, 0.0, 0.0)
+        mp.mesh_velocity_1 = wp.vec3d(0.0, 0.0, 0.0)
         self._die_distance = wp.zeros(size, dtype=wp.float64, device=d)
 
     def _ghost_sides(self) -> dict[str, int]:
@@ -320,10 +321,12 @@ class Simulation:
 
     def _set_ghost_mesh_velocities(self, t: float) -> None:
         """Velocities of the ghost mesh dies at time t [s] (the images' velocity reflection)."""
-        vel = np.zeros((2, 3))
         for slot, k in self._ghost_mesh.items():
-            vel[slot] = self.scene.dies[k].velocity_at(t)
-        self.mirror_planes.die_velocity.assign(vel)
+            vel = wp.vec3d(*self.scene.dies[k].velocity_at(t))
+            if slot == 0:
+                self.mirror_planes.mesh_velocity_0 = vel
+            else:
+                self.mirror_planes.mesh_velocity_1 = vel
 
     def _build_ghost_dies(self, mp) -> None:
         """Flat dies with ``ghosts``: mirror planes that move with the die (at most one below and one above)."""
