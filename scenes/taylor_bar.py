@@ -86,11 +86,11 @@ def parser():
     )
     p.add_argument(
         "--section",
-        choices=["square", "rings"],
+        choices=["square", "rings", "rim"],
         default="square",
-        help="cross-section layout of the particles: a square lattice cut by the circle, or rings (the rim a "
-        "ring of hoop neighbours; experimental: with the ghost wall it went unstable at 8 or more particles across "
-        "the radius, docs/VALIDATION.md section 6)",
+        help="cross-section layout of the particles: a square lattice cut by the circle; rings (the rim a ring "
+        "of hoop neighbours; with the ghost wall it went unstable at 8 or more particles across the radius); rim (the "
+        "square lattice inside r0 - 2 dx, two rings outside it); docs/VALIDATION.md section 6",
     )
     p.add_argument("--no-snapshots", action="store_true", help="skip the PEEQ snapshots (pyvista, offscreen)")
     return p

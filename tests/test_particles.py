@@ -84,16 +84,22 @@ def test_isolated_and_flat_particles_get_a_regularised_correction(copper):
     np.testing.assert_array_equal(sim.state.L.numpy()[-1], 0.0)  # the isolated particle has no gradient
 
 
-def test_ring_section_fills_the_disc_with_hoop_neighbours():
-    """cylinder(section="rings"): exact volume, the outline a ring at r0 - dr/2, and in a quarter the mirror
-    images across x = 0 and y = 0 complete each ring with equal angular steps."""
+@pytest.mark.parametrize("section", ["rings", "rim"])
+def test_ring_section_fills_the_disc_with_hoop_neighbours(section):
+    """cylinder(section="rings" or "rim"): exact volume, the outline a ring at r0 - dr/2, and in a quarter the
+    mirror images across x = 0 and y = 0 complete each ring with equal angular steps."""
     r0, dx, length = 3.2e-3, 0.4e-3, 4.0e-3
-    body = ws.cylinder(r0, (0.0, length), dx, sector="quarter", section="rings")
+    body = ws.cylinder(r0, (0.0, length), dx, sector="quarter", section=section)
     assert abs(body.volumes.sum() / (0.25 * np.pi * r0**2 * length) - 1.0) < 1e-12
     x = body.positions[body.positions[:, 2] == body.positions[:, 2].min()]
     r, theta = np.hypot(x[:, 0], x[:, 1]), np.arctan2(x[:, 1], x[:, 0])
     assert abs(r.max() - (r0 - 0.5 * dx)) < 1e-12
-    for ring in np.unique(np.round(r, 12)):
+    ring_radii = r0 - dx * np.array([0.5, 1.5]) if section == "rim" else np.unique(np.round(r, 12))
+    if section == "rim":  # the square core inside r0 - 2 dx carries the exact area of that disc
+        core = r <= r0 - 2 * dx + 1e-12
+        layer = body.volumes[body.positions[:, 2] == body.positions[:, 2].min()]
+        assert abs(layer[core].sum() / layer.sum() - ((r0 - 2 * dx) / r0) ** 2) < 1e-12
+    for ring in ring_radii:
         t = np.sort(theta[np.isclose(r, ring)])
         full = np.sort(np.concatenate([t, np.pi - t, -t, t - np.pi]))  # with the mirror images
         steps = np.diff(np.concatenate([full, [full[0] + 2 * np.pi]]))

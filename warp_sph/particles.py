@@ -216,7 +216,8 @@ def cylinder(
         section: Cross-section layout: ``"square"`` (a square lattice cut by the circle) or ``"rings"``
             (rings at radii (i + 1/2) dr, dr ~ dx, each with particles ~dx apart along the hoop and
             equal shares of the ring's area: the outline is a ring of neighbours, where a square
-            lattice leaves the rim as separate corner points).
+            lattice leaves the rim as separate corner points), or ``"rim"`` (the square lattice inside
+            radius - 2 dx and two such rings of width dx outside it).
     """
     rfun = radius if callable(radius) else (lambda z, r=float(radius): np.full_like(z, r))
     z0, z1 = map(float, z_range)
@@ -239,10 +240,12 @@ def cylinder(
         planes.append(SymmetryPlane("y", 0.0))
     if sector == "quarter":
         planes.append(SymmetryPlane("x", 0.0))
-    if section not in ("square", "rings"):
-        raise InputError(f"cylinder section '{section}' unknown: use 'square' or 'rings'.")
-    if section == "rings" and plane_layer:
-        raise InputError("cylinder section 'rings' needs mirror-image symmetry planes: leave plane_layer off.")
+    if section not in ("square", "rings", "rim"):
+        raise InputError(f"cylinder section '{section}' unknown: use 'square', 'rings' or 'rim'.")
+    if section != "square" and plane_layer:
+        raise InputError(f"cylinder section '{section}' needs mirror-image symmetry planes: leave plane_layer off.")
+    if section == "rim" and rmax < 3.0 * dx:
+        raise InputError(f"cylinder section 'rim' needs a radius of at least 3 dx (radius {rmax:g} m, dx {dx:g} m).")
     layers = (planes if plane_layer else []) + end_layers
     zmirrors = [] if plane_layer else [p for p in planes if p.axis == "z"]
     zc = _axis_coordinates(z0, z1, dx, _face_kind(2, z0, dx, layers, zmirrors), _face_kind(2, z1, dx, layers, zmirrors))
@@ -255,8 +258,15 @@ def cylinder(
         ys = dx * (np.arange(0, n + 1) + shift) if sector != "full" else dx * np.arange(-n, n + 1)
         gx, gy = np.meshgrid(xs, ys, indexing="ij")
         xy = np.stack([gx.ravel(), gy.ravel()], axis=1)
-        xy = xy[np.hypot(xy[:, 0], xy[:, 1]) <= rmax + 1e-9 * dx]
-        area = np.full(len(xy), dx * dx)
+        if section == "rim":  # the square core inside r0 - 2 dx (its area exact), two rings of dx outside it
+            core = np.hypot(xy[:, 0], xy[:, 1]) <= rmax - 2.0 * dx + 1e-9 * dx
+            frac = {"full": 1.0, "half": 0.5, "quarter": 0.25}[sector]
+            area = np.full(int(core.sum()), frac * math.pi * (rmax - 2.0 * dx) ** 2 / core.sum())
+            ring_xy, ring_area = _ring_section(rmax, dx, sector, rings=2)
+            xy, area = np.concatenate([xy[core], ring_xy]), np.concatenate([area, ring_area])
+        else:
+            xy = xy[np.hypot(xy[:, 0], xy[:, 1]) <= rmax + 1e-9 * dx]
+            area = np.full(len(xy), dx * dx)
     pts = np.concatenate([np.column_stack([xy, np.full(len(xy), z)]) for z in zc])
     area = np.tile(area, len(zc))
     # one cross-section lattice of the largest radius for every layer, then each layer scaled
@@ -272,25 +282,30 @@ def cylinder(
     return Body(pts, vol, dx, planes, plane_layer)
 
 
-def _ring_section(radius: float, dx: float, sector: str) -> tuple[np.ndarray, np.ndarray]:
-    """Cross-section points (x, y) [m] of a disc of ``radius`` on rings, and their areas [m^2].
+def _ring_section(
+    radius: float, dx: float, sector: str, rings: int | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """Cross-section points (x, y) [m] on rings, and their areas [m^2]: the whole disc of ``radius``
+    (``rings`` None: round(radius / dx) rings, dr = radius / that) or its outer annulus of ``rings``
+    rings of width dr = dx.
 
-    Ring i lies at (i + 1/2) dr, dr = radius / round(radius / dx), and carries m_i ~ 2 pi r_i / dx
-    points of the full circle at equal angles, each with an equal share of the annulus
-    [i dr, (i + 1) dr]; in a half or quarter sector the points sit at half steps from the planes
-    y = 0 and x = 0, so that their mirror images complete the full ring with the same spacing."""
-    n_rings = max(1, round(radius / dx))
-    dr = radius / n_rings
+    Ring i lies at r_in + (i + 1/2) dr and carries m_i ~ 2 pi r_i / dx points of the full circle at
+    equal angles, each with an equal share of its annulus; in a half or quarter sector the points sit
+    at half steps from the planes y = 0 and x = 0, so that their mirror images complete the full
+    ring with the same spacing."""
+    n_rings = max(1, round(radius / dx)) if rings is None else rings
+    dr = radius / n_rings if rings is None else dx
+    r_in = radius - n_rings * dr
     share = {"full": 1, "half": 2, "quarter": 4}[sector]
     span = 2.0 * math.pi / share
     xy, area = [], []
     for i in range(n_rings):
-        r = (i + 0.5) * dr
+        r = r_in + (i + 0.5) * dr
         m = max(1, round(2.0 * math.pi * r / dx / share))  # points in the sector
         offset = 0.0 if sector == "full" else 0.5
         theta = span * (np.arange(m) + offset) / m
         xy.append(np.column_stack([r * np.cos(theta), r * np.sin(theta)]))
-        area.append(np.full(m, span * 0.5 * ((i + 1) ** 2 - i**2) * dr * dr / m))
+        area.append(np.full(m, 0.5 * span * ((r_in + (i + 1) * dr) ** 2 - (r_in + i * dr) ** 2) / m))
     return np.concatenate(xy), np.concatenate(area)
 
 
