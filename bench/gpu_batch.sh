@@ -144,6 +144,21 @@ O)  # session 5: independent runs side by side on the one GPU (each process is l
   tail -n 3 $d/*.log > "$OUT/tails.txt"
   (cd $d && tar czf "$OUT/runs.tgz" --exclude='checkpoint.npz' --exclude='*.png' *)
   [ -f $d/necking_n16_ts1/checkpoint.npz ] && (cd $d && tar czf "$OUT/ckpt_necking_n16_ts1.tgz" necking_n16_ts1/checkpoint.npz) ;;
+P)  # session 6: one process at a time (processes side by side only time-slice the GPU: batch O ran each ~10x slower).
+    # Call with BUDGET = seconds this call may use (500 on the call that also installs: the 600 s limit counts the
+    # install); the runs resume from gpu_runs/ on a warm machine, and each call packs what it has before it returns.
+  d=gpu_runs; mkdir -p $d; end=$((SECONDS + ${BUDGET:-540}))
+  left() { echo $((end - SECONDS)); }
+  run1() { local name=$1; shift; [ -f $d/$name/summary.json ] && grep -q '"completed"' $d/$name/summary.json && return
+    local t=$(left); [ $t -lt 30 ] && return; local r=""; [ -f $d/$name/checkpoint.npz ] && r="--resume"
+    timeout $t "$@" --frames 0 --quiet --checkpoint-minutes 1 --out $d/$name $r >> $d/$name.log 2>&1; }
+  for n in 8 12 16; do run1 taylor_ghost_rim_n$n python scenes/taylor_bar.py --device cuda:0 \
+    --dx $(python -c "print(3.2e-3/$n)") --face ghost --section rim --no-snapshots; done
+  for n in 24 32; do run1 necking_n${n}_ts10 python scenes/necking_bar.py --device cuda:0 \
+    --dx $(python -c "print(6.413e-3/$n)") --time-scale 10; done
+  run1 hub_dx1.0_ghost python scenes/complex_die_forging.py --device cuda:0 --dx 1e-3 --time-scale 100 --ghost-dies
+  tail -n 2 $d/*.log > "$OUT/tails.txt"
+  (cd $d && tar czf "$OUT/runs.tgz" --exclude='checkpoint.npz' --exclude='*.png' *) ;;
 H)  # a short call: the Taylor bar x3, then the ghost-die plate (frictionless, dx = 2 mm, time scale 100)
   bash "$0" E
   left=$((175 - SECONDS)); [ $left -gt 20 ] && timeout $left python scenes/plate_forging.py --device cuda:0 --dx 2e-3 \
