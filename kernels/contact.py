@@ -276,6 +276,23 @@ def friction_ratio(mu: wp.float64, m_factor: wp.float64, k: wp.float64, sigma_n:
     return wp.min(mu, k / sigma_n)
 
 
+@wp.struct
+class FrictionArrays:
+    """The particle arrays a ghost die's friction reads and updates (one argument instead of eleven)."""
+
+    mass: wp.array(dtype=wp.float64)  # [kg]
+    ghost_force: wp.array(dtype=wp.vec3d)  # force of the die's ghosts on each particle over the stage [N]
+    P: wp.array(dtype=wp.mat33d)  # first Piola stress of the reference [Pa]
+    f: wp.array(dtype=wp.mat33d)  # incremental deformation gradient
+    j: wp.array(dtype=wp.float64)  # incremental volume map
+    e_p: wp.array(dtype=wp.float64)  # equivalent plastic strain
+    v_n: wp.array(dtype=wp.vec3d)  # velocity at t_n [m/s]
+    v: wp.array(dtype=wp.vec3d)  # stage velocity [m/s], updated
+    die_force: wp.array(dtype=wp.vec3d)  # force on the die [N], accumulated
+    work: wp.array(dtype=wp.float64)  # die work [J], accumulated
+    dissipation: wp.array(dtype=wp.float64)  # contact dissipation [J], accumulated
+
+
 @wp.func
 def ghost_friction(
     a: wp.int32,
@@ -287,17 +304,7 @@ def ghost_friction(
     weight_over_b: wp.float64,
     bdt: wp.float64,
     mat: MaterialParams,
-    mass: wp.array(dtype=wp.float64),
-    ghost_force: wp.array(dtype=wp.vec3d),
-    P: wp.array(dtype=wp.mat33d),
-    f: wp.array(dtype=wp.mat33d),
-    j: wp.array(dtype=wp.float64),
-    e_p: wp.array(dtype=wp.float64),
-    v_n: wp.array(dtype=wp.vec3d),
-    v: wp.array(dtype=wp.vec3d),
-    die_force: wp.array(dtype=wp.vec3d),
-    work: wp.array(dtype=wp.float64),
-    dissipation: wp.array(dtype=wp.float64),
+    s: FrictionArrays,
 ):
     """Friction of a ghost die (the ghosts themselves slide freely) on particle a, the die's face normal
     ``normal`` there, moving at ``w_die`` [m/s]: a particle pressed onto the die by its ghost force
@@ -306,23 +313,23 @@ def ghost_friction(
     sigma_n = -n . sigma n (sigma = P f^T / j, the Cauchy stress) and k = k(e_p) / sqrt(3). Summed over the
     face, f_n is the die's normal load, so the friction traction is min(mu p, k) or m k.
     Force, work and dissipation as in :func:`die_contact`."""
-    fn = wp.dot(ghost_force[a], normal)
+    fn = wp.dot(s.ghost_force[a], normal)
     if fn > wp.float64(0.0):
-        va = v[a]
+        va = s.v[a]
         rel = va - w_die
         vt = rel - wp.dot(rel, normal) * normal
         vt_norm = wp.length(vt)
         if vt_norm > wp.float64(0.0):
-            sigma_n = -wp.dot(normal, P[a] * (wp.transpose(f[a]) * normal)) / j[a]
-            k = yield_stress(e_p[a], mat) / wp.sqrt(wp.float64(3.0))
-            cap = friction_ratio(mu, m_factor, k, sigma_n) * fn * bdt / mass[a]
+            sigma_n = -wp.dot(normal, s.P[a] * (wp.transpose(s.f[a]) * normal)) / s.j[a]
+            k = yield_stress(s.e_p[a], mat) / wp.sqrt(wp.float64(3.0))
+            cap = friction_ratio(mu, m_factor, k, sigma_n) * fn * bdt / s.mass[a]
             dv = -(wp.min(vt_norm, cap) / vt_norm) * vt
             v_new = va + dv
-            v[a] = v_new
-            force, w, diss = impulse_books(mass[a], dv, w_die, v_n[a], v_new, weight_over_bdt, weight_over_b)
-            die_force[a] = die_force[a] + force
-            work[a] = work[a] + w
-            dissipation[a] = dissipation[a] + diss
+            s.v[a] = v_new
+            force, w, diss = impulse_books(s.mass[a], dv, w_die, s.v_n[a], v_new, weight_over_bdt, weight_over_b)
+            s.die_force[a] = s.die_force[a] + force
+            s.work[a] = s.work[a] + w
+            s.dissipation[a] = s.dissipation[a] + diss
 
 
 @wp.kernel
@@ -332,22 +339,12 @@ def ghost_die_friction(
     weight_over_b: wp.float64,
     bdt: wp.float64,
     mat: MaterialParams,
-    mass: wp.array(dtype=wp.float64),
-    ghost_force: wp.array(dtype=wp.vec3d),
-    P: wp.array(dtype=wp.mat33d),
-    f: wp.array(dtype=wp.mat33d),
-    j: wp.array(dtype=wp.float64),
-    e_p: wp.array(dtype=wp.float64),
-    v_n: wp.array(dtype=wp.vec3d),
-    v: wp.array(dtype=wp.vec3d),
-    die_force: wp.array(dtype=wp.vec3d),
-    work: wp.array(dtype=wp.float64),
-    dissipation: wp.array(dtype=wp.float64),
+    s: FrictionArrays,
 ):
     """:func:`ghost_friction` of a flat ghost die on every particle."""
     a = wp.tid()
     ghost_friction(a, die.normal, die.velocity, die.mu, die.friction_factor, weight_over_bdt, weight_over_b, bdt,
-                   mat, mass, ghost_force, P, f, j, e_p, v_n, v, die_force, work, dissipation)  # fmt: skip
+                   mat, s)  # fmt: skip
 
 
 @wp.kernel
@@ -359,25 +356,14 @@ def ghost_mesh_die_friction(
     weight_over_b: wp.float64,
     bdt: wp.float64,
     mat: MaterialParams,
-    mass: wp.array(dtype=wp.float64),
-    ghost_force: wp.array(dtype=wp.vec3d),
-    P: wp.array(dtype=wp.mat33d),
-    f: wp.array(dtype=wp.mat33d),
-    j: wp.array(dtype=wp.float64),
-    e_p: wp.array(dtype=wp.float64),
-    v_n: wp.array(dtype=wp.vec3d),
-    v: wp.array(dtype=wp.vec3d),
-    die_force: wp.array(dtype=wp.vec3d),
-    work: wp.array(dtype=wp.float64),
-    dissipation: wp.array(dtype=wp.float64),
+    s: FrictionArrays,
 ):
     """:func:`ghost_friction` of ghost mesh die ``slot`` on the particles whose tangent plane is on it (the
     normal of that plane)."""
     a = wp.tid()
     if planes.die_slot[a] == slot:
         ghost_friction(a, planes.die_normal[a], die.velocity, die.mu, die.friction_factor, weight_over_bdt,
-                       weight_over_b, bdt, mat, mass, ghost_force, P, f, j, e_p, v_n, v, die_force, work,
-                       dissipation)  # fmt: skip
+                       weight_over_b, bdt, mat, s)  # fmt: skip
 
 
 @wp.kernel

@@ -703,12 +703,16 @@ class Simulation:
                         dd.point = wp.vec3d(*die_points[k])
                         kernel, head = contact.ghost_die_friction, [dd]
                         side = "hi" if die.ghost_axis[1] else "lo"
+                    arrays = contact.FrictionArrays()
+                    arrays.mass, arrays.ghost_force, arrays.P, arrays.f = s.mass, self._ghost_force[side], s.P, s.f
+                    arrays.j, arrays.e_p, arrays.v_n, arrays.v = s.j, s.e_p, s.v_n, s.v
+                    arrays.die_force, arrays.work = self.die_force[k], s.die_work
+                    arrays.dissipation = s.contact_dissipation
                     wp.launch(
                         kernel,
                         dim=self.n,
                         inputs=[*head, wp.float64(weight_over_bdt), wp.float64(weight_over_b), wp.float64(bdt),
-                                self.params, s.mass, self._ghost_force[side], s.P, s.f, s.j, s.e_p, s.v_n],
-                        outputs=[s.v, self.die_force[k], s.die_work, s.contact_dissipation],
+                                self.params, arrays],
                         device=self.device,
                     )  # fmt: skip
                 if not isinstance(die, MeshDie):
