@@ -282,9 +282,7 @@ def cylinder(
     return Body(pts, vol, dx, planes, plane_layer)
 
 
-def _ring_section(
-    radius: float, dx: float, sector: str, rings: int | None = None
-) -> tuple[np.ndarray, np.ndarray]:
+def _ring_section(radius: float, dx: float, sector: str, rings: int | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Cross-section points (x, y) [m] on rings, and their areas [m^2]: the whole disc of ``radius``
     (``rings`` None: round(radius / dx) rings, dr = radius / that) or its outer annulus of ``rings``
     rings of width dr = dx.
