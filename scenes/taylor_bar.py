@@ -92,6 +92,13 @@ def parser():
         "of hoop neighbours; with the ghost wall it went unstable at 8 or more particles across the radius); rim (the "
         "square lattice inside r0 - 2 dx, two rings outside it); docs/VALIDATION.md section 6",
     )
+    p.add_argument(
+        "--cond-limit",
+        type=float,
+        default=ws.SolverSettings.cond_limit,
+        help="condition number of a particle's correction matrix above which it is regularised (SolverSettings."
+        "cond_limit); in the crushed impact layer a near-singular one blew up the ring-section runs",
+    )
     p.add_argument("--no-snapshots", action="store_true", help="skip the PEEQ snapshots (pyvista, offscreen)")
     return p
 
@@ -129,6 +136,7 @@ def build(args) -> tuple[ws.Simulation, float, Callable[[ws.Simulation], dict[st
         h_over_dx=args.h_over_dx,
         mass_scaling=args.mass_scaling,
         cfl_length_floor=args.cfl_floor,
+        cond_limit=args.cond_limit,
     )
     scene = ws.Scene(body, ws.Material.copper(), dies=dies, prescribed=held, initial_velocity=v0, name="taylor_bar")
     sim = ws.Simulation(scene, settings)
