@@ -70,6 +70,11 @@ def table(args: argparse.Namespace) -> None:
             s = json.loads(summary.read_text())
             extra.update({"particles": s.get("particles"), "wall_s": round(s.get("wall_s", 0), 1),
                           "device": s.get("device"), "status": s.get("status")})  # fmt: skip
+        if "neck_radius_stretch" in h:  # the section on the mid-plane from the axial stretch (scene since session 5)
+            rs = h["neck_radius_stretch"] / necking_bar.R0
+            for U in (6.0, 7.0):
+                if u[-1] >= U - 1e-9:
+                    extra[f"r_over_r0_stretch_at_{U:g}mm"] = float(np.interp(U, u, rs))
         ref_r = np.interp(u, ref["end_displacement_mm"], ref["r_over_r0"])
         extra["max_curve_error"] = float(np.max(np.abs(r - ref_r) / ref_r))
         label = f"r0/{n}" + (f", time scale {ts:g}" if ts is not None else "")
