@@ -331,6 +331,7 @@ class Simulation:
     def _build_ghost_dies(self, mp) -> None:
         """Flat dies with ``ghosts``: mirror planes that move with the die (at most one below and one above)."""
         self._ghost_dies: dict[str, int] = {}  # "lo"/"hi" -> die index
+        self._friction_cache: dict[int, contact.FrictionArrays] = {}  # die index -> its ghost-friction arrays
         x0 = self.scene.body.positions
         for k, die in enumerate(self.scene.dies):
             if isinstance(die, MeshDie) or not getattr(die, "ghosts", False):
@@ -703,11 +704,7 @@ class Simulation:
                         dd.point = wp.vec3d(*die_points[k])
                         kernel, head = contact.ghost_die_friction, [dd]
                         side = "hi" if die.ghost_axis[1] else "lo"
-                    arrays = contact.FrictionArrays()
-                    arrays.mass, arrays.ghost_force, arrays.P, arrays.f = s.mass, self._ghost_force[side], s.P, s.f
-                    arrays.j, arrays.e_p, arrays.v_n, arrays.v = s.j, s.e_p, s.v_n, s.v
-                    arrays.die_force, arrays.work = self.die_force[k], s.die_work
-                    arrays.dissipation = s.contact_dissipation
+                    arrays = self._friction_arrays(k, side)
                     wp.launch(
                         kernel,
                         dim=self.n,
@@ -748,6 +745,17 @@ class Simulation:
                 outputs=[s.v, s.x, self.die_force[k], s.die_work, s.contact_dissipation],
                 device=self.device,
             )
+
+    def _friction_arrays(self, k: int, side: str) -> contact.FrictionArrays:
+        """The arrays of die k's ghost friction (built once: the state is updated in place, never reallocated)."""
+        cache = self._friction_cache
+        if k not in cache:
+            s, arrays = self.state, contact.FrictionArrays()
+            arrays.mass, arrays.ghost_force, arrays.P, arrays.f = s.mass, self._ghost_force[side], s.P, s.f
+            arrays.j, arrays.e_p, arrays.v_n, arrays.v = s.j, s.e_p, s.v_n, s.v
+            arrays.die_force, arrays.work, arrays.dissipation = self.die_force[k], s.die_work, s.contact_dissipation
+            cache[k] = arrays
+        return cache[k]
 
     def _sum(self, arr: wp.array) -> float | np.ndarray:
         """Deterministic sum of a float64 or vec3d array: fixed chunks on the device, then the partials
