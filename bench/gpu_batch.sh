@@ -154,9 +154,9 @@ P)  # session 6: one process at a time (processes side by side only time-slice t
     timeout $t "$@" --frames 0 --quiet --checkpoint-minutes 1 --out $d/$name $r >> $d/$name.log 2>&1; }
   for n in 8 12 16; do run1 taylor_ghost_tl_n$n python scenes/taylor_bar.py --device cuda:0 \
     --dx $(python -c "print(3.2e-3/$n)") --face ghost --reference-interval 0 --no-snapshots; done
+  run1 hub_dx1.0_ghost python scenes/complex_die_forging.py --device cuda:0 --dx 1e-3 --time-scale 100 --ghost-dies
   for n in 24 32; do run1 necking_n${n}_ts10 python scenes/necking_bar.py --device cuda:0 \
     --dx $(python -c "print(6.413e-3/$n)") --time-scale 10; done
-  run1 hub_dx1.0_ghost python scenes/complex_die_forging.py --device cuda:0 --dx 1e-3 --time-scale 100 --ghost-dies
   tail -n 2 $d/*.log > "$OUT/tails.txt"
   (cd $d && tar czf "$OUT/runs.tgz" --exclude='checkpoint.npz' --exclude='*.png' *) ;;
 H)  # a short call: the Taylor bar x3, then the ghost-die plate (frictionless, dx = 2 mm, time scale 100)
