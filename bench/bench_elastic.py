@@ -37,9 +37,9 @@ def block_scene(n_target: int, plastic: bool = False) -> ws.Scene:
     return ws.Scene(body, mat, initial_velocity=v0, name="elastic-block")
 
 
-def bench(device: str, n_target: int, warmup: int, steps: int, plastic: bool = False) -> dict:
+def bench(device: str, n_target: int, warmup: int, steps: int, plastic: bool = False, graph: bool = True) -> dict:
     scene = block_scene(n_target, plastic)
-    sim = ws.Simulation(scene, ws.SolverSettings(device=device))
+    sim = ws.Simulation(scene, ws.SolverSettings(device=device, graph=graph))
     sim.run(steps=warmup)
     wp.synchronize_device(device)
     t0 = time.perf_counter()
@@ -58,6 +58,7 @@ def bench(device: str, n_target: int, warmup: int, steps: int, plastic: bool = F
     return {
         "device": wp.get_device(device).name,
         "material": scene.material.name,
+        "graph": graph,
         "particles": sim.n,
         "steps": steps,
         "seconds": wall,
@@ -77,12 +78,13 @@ def main() -> None:
     ap.add_argument("--warmup", type=int, default=3, help="untimed steps first (compilation, caches)")
     ap.add_argument("--steps", type=int, default=20, help="timed steps")
     ap.add_argument("--plastic", action="store_true", help="J2-plastic copper (return map every stage)")
+    ap.add_argument("--no-graph", action="store_true", help="launch every kernel from Python (SolverSettings.graph)")
     ap.add_argument("--csv", type=Path, default=None, help="append the rows to this CSV file")
     args = ap.parse_args()
     wp.config.quiet = True
     rows = []
     for n in args.sizes:
-        r = bench(args.device, n, args.warmup, args.steps, args.plastic)
+        r = bench(args.device, n, args.warmup, args.steps, args.plastic, graph=not args.no_graph)
         print(json.dumps(r), flush=True)
         rows.append(r)
     if args.csv:
@@ -94,6 +96,7 @@ def main() -> None:
                     [
                         "device",
                         "material",
+                        "graph",
                         "particles",
                         "particle_steps_per_s",
                         "pair_interactions_per_s",
@@ -104,7 +107,7 @@ def main() -> None:
                     ]
                 )
             for r in rows:
-                w.writerow([r["device"], r["material"], r["particles"], f"{r['particle_steps_per_s']:.4g}",
+                w.writerow([r["device"], r["material"], r["graph"], r["particles"], f"{r['particle_steps_per_s']:.4g}",
                             f"{r['pair_interactions_per_s']:.4g}", f"{r['mean_neighbours']:.1f}",
                             f"{r['ms_per_step']:.4g}", f"{r['bytes_per_particle_device']:.0f}",
                             json.dumps(r["breakdown_ms_per_step"])])  # fmt: skip

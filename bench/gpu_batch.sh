@@ -159,6 +159,20 @@ P)  # session 6: one process at a time (processes side by side only time-slice t
     --dx $(python -c "print(6.413e-3/$n)") --time-scale 10; done
   tail -n 2 $d/*.log > "$OUT/tails.txt"
   (cd $d && tar czf "$OUT/runs.tgz" --exclude='checkpoint.npz' --exclude='*.png' *) ;;
+Q)  # session 6, issue 7: the benchmark before (session 5's code, carried as .gpu/base/base.tgz: carry [".gpu/base"])
+    # and after (stage graph, one host synchronisation per step, neighbour-major lists); the ceilings of this card;
+    # the graph-replay identity check. Small blocks (validation-run sizes) with more timed steps.
+  timeout 60 python bench/ceilings.py --device cuda:0 2>&1 | q | tee "$OUT/ceilings.json"
+  timeout 60 python validation/gpu_checks.py graph --device cuda:0 2>&1 | q | tee "$OUT/graph_check.json"
+  base=/tmp/wsph/base; rm -rf $base; mkdir -p $base; [ -f .gpu/base/base.tgz ] && tar xzf .gpu/base/base.tgz -C $base
+  two() { local tag=$1 big=$2; shift 2; local left=$((${BUDGET:-540} - SECONDS)); [ $left -lt 40 ] && return
+    timeout $left python "$@" --device cuda:0 --plastic --sizes 4096 32768 --warmup 20 --steps 300 \
+      --csv "$OUT/bench_$tag.csv" 2>&1 | q | tee -a "$OUT/bench.log"; left=$((${BUDGET:-540} - SECONDS))
+    [ $left -gt 40 ] && timeout $left python "$@" --device cuda:0 --plastic --sizes $big --warmup 5 \
+      --steps 30 --csv "$OUT/bench_$tag.csv" 2>&1 | q | tee -a "$OUT/bench.log"; }
+  two graph "100000 1000000 4000000" bench/bench_elastic.py
+  two base "100000 1000000 4000000" $base/bench/bench_elastic.py
+  two nograph "100000 1000000" bench/bench_elastic.py --no-graph ;;
 H)  # a short call: the Taylor bar x3, then the ghost-die plate (frictionless, dx = 2 mm, time scale 100)
   bash "$0" E
   left=$((175 - SECONDS)); [ $left -gt 20 ] && timeout $left python scenes/plate_forging.py --device cuda:0 --dx 2e-3 \

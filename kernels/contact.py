@@ -251,17 +251,18 @@ wp.overload(die_contact, {"die": MeshDie})
 @wp.kernel
 def ghost_die_update(
     weight: wp.float64,
-    weight_dt: wp.float64,
+    work_weight: wp.float64,
+    dt: wp.array(dtype=wp.float64),
     ghost_force: wp.array(dtype=wp.vec3d),
     ghost_power: wp.array(dtype=wp.float64),
     die_force: wp.array(dtype=wp.vec3d),
     work: wp.array(dtype=wp.float64),
 ):
     """A ghost die after a stage: die_force[a] -= W f_ghost[a] (the particle's force on the die [N], RK-weighted),
-    work[a] += W dt P_ghost[a] (the die's work on the particle [J]; pass weight_dt = 0 to add no work)."""
+    work[a] += W dt P_ghost[a] (the die's work on the particle [J]; pass work_weight = 0 to add no work)."""
     a = wp.tid()
     die_force[a] = die_force[a] - weight * ghost_force[a]
-    work[a] = work[a] + weight_dt * ghost_power[a]
+    work[a] = work[a] + (work_weight * dt[0]) * ghost_power[a]
 
 
 @wp.func

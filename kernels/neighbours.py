@@ -1,8 +1,12 @@
-"""Neighbour search (METHOD.md §1): hash-grid query into a fixed-capacity (N, K) list.
+"""Neighbour search (METHOD.md §1): hash-grid query into a fixed-capacity list, stored neighbour-major.
+
+The list is a (K, N) array: entry k of particle a is ``neighbours[k, a]``, so the threads of a warp (consecutive a)
+read consecutive words at each k (coalesced) in every pass that walks the lists.
 
 Every pass of a step reads the list; nothing re-queries the grid. A particle with more
-neighbours than the capacity stores the first K and reports its true count, so the caller sees
-the overflow (``max_count`` > K), grows the capacity and rebuilds: never silent truncation.
+neighbours than the capacity stores the first K (``count`` stays within the list, so the passes after
+it stay in bounds) and reports its true count in ``max_count``, so the caller sees the overflow
+(``max_count`` > K), grows the capacity and rebuilds: never silent truncation.
 """
 
 import warp as wp
@@ -53,9 +57,9 @@ def build_neighbour_list(
                     d = wp.length(X[b] - q)
                     if d < radius and d > tiny:
                         if n < capacity:
-                            neighbours[a, n] = pack_neighbour(b, code)
+                            neighbours[n, a] = pack_neighbour(b, code)
                         n += 1
-    count[a] = n
+    count[a] = wp.min(n, capacity)
     wp.atomic_max(max_count, 0, n)
 
 
@@ -128,7 +132,7 @@ def append_die_images(
                         if d < radius and d > tiny:
                             if inside_die(slot, img, die0, die1):
                                 if n < capacity:
-                                    neighbours[a, n] = pack_neighbour(b | DIE_IMAGE_FLAG, code)
+                                    neighbours[n, a] = pack_neighbour(b | DIE_IMAGE_FLAG, code)
                                 n += 1
-    count[a] = n
+    count[a] = wp.min(n, capacity)
     wp.atomic_max(max_count, 0, n)

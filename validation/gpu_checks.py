@@ -13,6 +13,10 @@ dissipate, so the energy must never rise; linear momentum is conserved to round-
 determinism: the same elasto-plastic run in two fresh processes; prints whether the final state
 is bitwise identical.
 
+graph: the elasto-plastic block of the benchmark (--particles, default 32 768, random velocity) stepped 50 times
+with the step replayed from a captured graph and with every kernel launched from Python; prints the largest relative
+difference of each state array and whether the two are bitwise identical (issue 7: 1e-12 relative).
+
 memory: asks for a block larger than the free device memory and prints the refusal (which must
 name how many particles fit), then allocates a block of 80% of that figure to show it does fit.
 """
@@ -103,6 +107,25 @@ def determinism(args: argparse.Namespace) -> None:
     print(json.dumps({"device": args.device, "digests": digests, "bitwise_identical": digests[0] == digests[1]}))
 
 
+def graph(args: argparse.Namespace) -> None:
+    sys.path.insert(0, str(ROOT / "bench"))
+    from bench_elastic import block_scene
+
+    states = {}
+    for g in (False, True):
+        sim = ws.Simulation(block_scene(args.particles, plastic=True), ws.SolverSettings(device=args.device, graph=g))
+        sim.run(steps=50)
+        states[g] = sim.state.numpy()
+    worst = {}
+    for name, a in states[False].items():
+        b = states[True][name]
+        scale = max(float(np.max(np.abs(a))), 1e-300)
+        worst[name] = float(np.max(np.abs(a - b))) / scale
+    identical = all(np.array_equal(states[False][k], states[True][k]) for k in states[False])
+    print(json.dumps({"device": args.device, "bitwise_identical": identical, "max_rel_difference": max(worst.values()),
+                      "per_array": worst}))  # fmt: skip
+
+
 def memory(args: argparse.Namespace) -> None:
     import warp as wp
 
@@ -136,13 +159,14 @@ def memory(args: argparse.Namespace) -> None:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("what", choices=["soak", "determinism", "memory"])
+    ap.add_argument("what", choices=["soak", "determinism", "memory", "graph"])
     ap.add_argument("--device", default="cuda:0", help="Warp device")
     ap.add_argument("--steps", type=int, default=100_000, help="soak: time steps")
+    ap.add_argument("--particles", type=int, default=32_768, help="graph: particles of the block")
     ap.add_argument("--every", type=int, default=1000, help="soak: steps between records")
     ap.add_argument("--out", type=Path, default=Path("results/soak"), help="soak: output folder")
     args = ap.parse_args()
-    {"soak": soak, "determinism": determinism, "memory": memory}[args.what](args)
+    {"soak": soak, "determinism": determinism, "memory": memory, "graph": graph}[args.what](args)
 
 
 if __name__ == "__main__":

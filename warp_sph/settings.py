@@ -40,6 +40,10 @@ class SolverSettings:
             a forging squeezes a few particle pairs together at a die corner, the paper's rule lets
             those pairs shrink dt tenfold (docs/VALIDATION.md §4 measures 0.5 as stable and
             result-neutral there).
+        graph: Replay the three RK stages and the commit of a step from a captured graph (CUDA graph on
+            a GPU, Warp's recorded launch list on the CPU) where the step allows it (no rigid or ghost
+            dies): the same kernels in the same order, so the same result to the bit, with one launch
+            instead of about fifteen per step. False launches every kernel from Python.
     """
 
     device: str = "cpu"
@@ -57,6 +61,7 @@ class SolverSettings:
     reference_interval: int = 1
     mass_scaling: float = 1.0
     cfl_length_floor: float = 0.0
+    graph: bool = True
 
     def __post_init__(self) -> None:
         if not (self.mass_scaling >= 1.0 and math.isfinite(self.mass_scaling)):

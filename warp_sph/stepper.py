@@ -105,13 +105,19 @@ class _PhaseTimer:
 
 @dataclass
 class StepInfo:
-    """What the last step did: time step [s], neighbour counts, regularised L count."""
+    """What the last step did: time step [s], neighbour counts, and (read from the device only when asked)
+    how many correction matrices L_a of the last neighbour build were regularised."""
 
     dt: float = 0.0
     max_neighbours: int = 0
     capacity: int = 0
-    regularised: int = 0
     regrowths: int = 0
+    regularised_counter: wp.array | None = dataclasses.field(default=None, repr=False)
+
+    @property
+    def regularised(self) -> int:
+        """Regularised (or unsupported) L_a of the last neighbour build."""
+        return 0 if self.regularised_counter is None else int(self.regularised_counter.numpy()[0])
 
 
 class Simulation:
@@ -255,8 +261,9 @@ class Simulation:
         return _PhaseTimer(self.profile, name, self.device)
 
     def _alloc_neighbours(self, capacity: int) -> None:
+        self._graph = None  # a captured step refers to the old lists
         self.capacity = capacity
-        self.neighbours = wp.zeros((self.n, capacity), dtype=wp.int32, device=self.device)
+        self.neighbours = wp.zeros((capacity, self.n), dtype=wp.int32, device=self.device)  # [k, a]
         self.count = wp.zeros(self.n, dtype=wp.int32, device=self.device)
 
     def _build_mirror_planes(self) -> list:
@@ -431,12 +438,21 @@ class Simulation:
         c.n_planes = len(planes)
         c.group = wp.array(group, dtype=wp.int32, device=d)
         ng = max(1, len(self.scene.prescribed))
-        c.group_velocity = wp.zeros(ng, dtype=wp.vec3d, device=d)
+        self._group_velocity = wp.zeros(3 * ng, dtype=wp.vec3d, device=d)  # the three stages' rows
+        c.group_velocity = self._group_velocity[0:ng]
         bits = [pv.component_bits for pv in self.scene.prescribed] or [0]
         c.group_components = wp.array(np.array(bits, dtype=np.int32), dtype=wp.int32, device=d)
         c.particle_velocity = wp.array(particle_velocity, dtype=wp.vec3d, device=d)
         self.constraints = c
-        self._group_velocity_host = np.zeros((ng, 3))
+        self._stage_constraints = []
+        for stage in range(3):
+            cs = integrate.Constraints()
+            for name in ("plane_mask", "plane_normal", "plane_offset", "n_planes", "group", "group_components",
+                         "particle_velocity"):  # fmt: skip
+                setattr(cs, name, getattr(c, name))
+            cs.group_velocity = self._group_velocity[stage * ng : (stage + 1) * ng]
+            self._stage_constraints.append(cs)
+        self._group_velocity_host = np.zeros((3, ng, 3))
         # the initial velocity honours the constraints
         v0 = self.state.v.numpy()
         for k, pl in enumerate(planes):
@@ -460,13 +476,31 @@ class Simulation:
                 self._place_ghost_dies(self.die_points, self.t)  # the ghost planes of the reference at t_n
             if not self.ensure_neighbours():  # §1: the reference configuration is the one at t_n
                 self._current_time_step()  # reference kept (reference_interval > 1)
+        self._set_prescribed_velocities(self.t, self.info.dt)  # §6: the three stages' values, one copy
+        if self._graph_eligible():
+            self._launch_step_graph()
+        else:
+            self.die_points = self._stages_and_commit()
+        interval = self.settings.reference_interval
+        if interval and (self.step_count + 1) % interval == 0:
+            with phase("commit"):
+                self._update_reference()  # F, H, J, V, X of the new reference; f = h = I, j = 1
+            self._reference_fresh = True
+        self.t += self.info.dt
+        self.step_count += 1
+        if self.step_count % self.settings.health_check_interval == 0:
+            self.check_health()
+
+    def _stages_and_commit(self) -> list[np.ndarray]:
+        """The three SSP-RK3 stages and the commit (§4 steps 2-3); the die positions at t_n+1."""
+        phase = self._phase
         self.state.reaction.zero_()
         for f in self.die_force:
             f.zero_()
         dt = self.info.dt
         die_n = [p.copy() for p in self.die_points]
         die_stage = [p.copy() for p in self.die_points]
-        for A, B, W, t_eval, t_out in SSP_RK3:
+        for stage, (A, B, W, t_eval, t_out) in enumerate(SSP_RK3):
             if self._ghost_dies:
                 self._place_ghost_dies(die_n, self.t + t_eval * dt)  # planes of t_n (the reference), stage velocity
             if self._ghost_mesh:
@@ -483,24 +517,41 @@ class Simulation:
                 with phase("angular"):
                     self._project_angular_momentum()  # §3
             with phase("update"):
-                self._set_prescribed_velocity(self.t + t_out * dt)  # §6
-                self._rk_update(A, B, W)  # P-27..29 and constraints
+                self._rk_update(stage, A, B, W)  # P-27..29 and constraints (§6)
             if self.scene.dies:
                 with phase("contact"):
                     for k, die in enumerate(self.scene.dies):  # die positions by the same RK stage
-                        die_stage[k] = A * die_n[k] + B * (die_stage[k] + dt * die.velocity_at(self.t + t_eval * dt))
+                        vel = np.asarray(die.velocity_at(self.t + t_eval * dt), dtype=float)
+                        if np.any(vel):  # (a die at rest stays where it is, to the bit)
+                            die_stage[k] = A * die_n[k] + B * (die_stage[k] + dt * vel)
                     self._contact(die_stage, self.t + t_out * dt, W / (B * dt), B * dt)  # §6 rigid dies
         with phase("commit"):
             self._commit()  # history from u^{n+1}; u^{n+1} becomes u^n
-            interval = self.settings.reference_interval
-            if interval and (self.step_count + 1) % interval == 0:
-                self._update_reference()  # F, H, J, V, X of the new reference; f = h = I, j = 1
-                self._reference_fresh = True
-        self.die_points = die_stage
-        self.t += dt
-        self.step_count += 1
-        if self.step_count % self.settings.health_check_interval == 0:
-            self.check_health()
+        return die_stage
+
+    def _graph_eligible(self) -> bool:
+        """Whether this step's stages can be replayed from a captured graph: every launch of
+        :meth:`_stages_and_commit` then reads only device arrays and values fixed at capture. Moving dies and
+        friction take positions and weights integrated on the host at each stage, so only dies at rest that
+        act through frictionless ghost planes (a rigid wall) allow it; phase profiling times each launch."""
+        if not self.settings.graph or self.profile is not None:
+            return False
+        return all(self._at_rest_frictionless_ghost(d) for d in self.scene.dies)
+
+    @staticmethod
+    def _at_rest_frictionless_ghost(die) -> bool:
+        if isinstance(die, MeshDie) or not getattr(die, "ghosts", False) or die.mu != 0 or die.friction_factor != 0:
+            return False
+        return not callable(die.velocity) and not np.any(np.asarray(die.velocity, dtype=float))
+
+    def _launch_step_graph(self) -> None:
+        """Replay the stages and the commit from a graph, captured on first use (and after the neighbour
+        lists were reallocated): the same launches in the same order, so the same result to the bit."""
+        if self._graph is None:
+            with wp.ScopedCapture(device=self.device) as capture:
+                self._stages_and_commit()
+            self._graph = capture.graph
+        wp.capture_launch(self._graph)
 
     def ensure_neighbours(self) -> bool:
         """Build neighbour lists, L_a and dt for the reference at t_n unless they are current; True if built
@@ -512,7 +563,11 @@ class Simulation:
         return True
 
     def update_neighbours(self) -> None:
-        """Neighbour lists, correction matrices L_a and the time step of the reference X."""
+        """Neighbour lists, correction matrices L_a and the time step of the reference X.
+
+        One host synchronisation: the overflow flag and dt are read together after the correction and the
+        CFL reduction have been queued (the lists never overflow their rows, see kernels/neighbours.py); on
+        an overflow the capacity grows and the three passes are redone."""
         s, d = self.state, self.device
         self.grid.build(s.X, self.support)
         if self._ghost_mesh:
@@ -536,27 +591,30 @@ class Simulation:
                     outputs=[self.neighbours, self.count, self.max_count],
                     device=d,
                 )
-            max_count = int(self.max_count.numpy()[0])
+            self.n_regularised.zero_()
+            wp.launch(
+                correction.correction_matrix,
+                dim=self.n,
+                inputs=[s.X, s.V, self.neighbours, self.count, self.mirror_planes, self.h, self.settings.cond_limit],
+                outputs=[s.L, s.cond, s.min_distance, self.n_regularised],
+                device=d,
+            )
+            self._launch_cfl_time_step()
+            max_count = int(self.max_count.numpy()[0])  # the step's host synchronisation
             if max_count <= self.capacity:
                 break
             self._alloc_neighbours(int(math.ceil(1.25 * max_count)))  # grow and redo: never truncate
             regrowths += 1
-        self.n_regularised.zero_()
-        wp.launch(
-            correction.correction_matrix,
-            dim=self.n,
-            inputs=[s.X, s.V, self.neighbours, self.count, self.mirror_planes, self.h, self.settings.cond_limit],
-            outputs=[s.L, s.cond, s.min_distance, self.n_regularised],
-            device=d,
-        )
-        self._regularised = int(self.n_regularised.numpy()[0])
-        self._cfl_time_step(max_count, regrowths)
+        self._finish_time_step(max_count, regrowths)
 
-    def _cfl_time_step(self, max_count: int, regrowths: int) -> None:
-        """dt = alpha min |x_a - x_b| / c_p (P-30) from s.min_distance, capped by dt_max and the die speeds."""
-        s, d = self.state, self.device
+    def _launch_cfl_time_step(self) -> None:
+        """dt = alpha min |x_a - x_b| / c_p (P-30) from s.min_distance into self.dt, on the device."""
+        d = self.device
         wp.launch(
-            reduce.chunk_min, dim=self.n_chunks, inputs=[s.min_distance, self.n, self.chunk, self.partial_min], device=d
+            reduce.chunk_min,
+            dim=self.n_chunks,
+            inputs=[self.state.min_distance, self.n, self.chunk, self.partial_min],
+            device=d,
         )
         wp.launch(
             reduce.cfl_time_step,
@@ -572,6 +630,9 @@ class Simulation:
             outputs=[self.dt],
             device=d,
         )
+
+    def _finish_time_step(self, max_count: int, regrowths: int) -> None:
+        """dt on the host, a fallback where P-30 gives none, capped by dt_max and the die speeds."""
         dt = float(self.dt.numpy()[0])
         if not (dt > 0 and math.isfinite(dt)):
             dt = (
@@ -585,7 +646,7 @@ class Simulation:
         if die_speed > 0 and dt * die_speed > 0.25 * self.dx:
             dt = 0.25 * self.dx / die_speed
             self.dt.fill_(dt)
-        self.info = StepInfo(dt, max_count, self.capacity, self._regularised, regrowths)
+        self.info = StepInfo(dt, max_count, self.capacity, regrowths, self.n_regularised)
 
     def _stress(self) -> None:
         s = self.state
@@ -625,7 +686,7 @@ class Simulation:
             wp.launch(
                 contact.ghost_die_update,
                 dim=self.n,
-                inputs=[W, W * self.info.dt if n == 0 else 0.0, self._ghost_force[side], self._ghost_power],
+                inputs=[W, W if n == 0 else 0.0, self.dt, self._ghost_force[side], self._ghost_power],
                 outputs=[self.die_force[k], self.state.die_work],
                 device=self.device,
             )
@@ -654,14 +715,16 @@ class Simulation:
             device=d,
         )
 
-    def _set_prescribed_velocity(self, t: float) -> None:
+    def _set_prescribed_velocities(self, t: float, dt: float) -> None:
+        """The prescribed group velocities at the three stages' output times, in one host-to-device copy."""
         if not self.scene.prescribed:
             return
-        for g, pv in enumerate(self.scene.prescribed):
-            self._group_velocity_host[g] = pv.value(t)
-        self.constraints.group_velocity.assign(self._group_velocity_host)
+        for stage, (_, _, _, _, t_out) in enumerate(SSP_RK3):
+            for g, pv in enumerate(self.scene.prescribed):
+                self._group_velocity_host[stage, g] = pv.value(t + t_out * dt)
+        self._group_velocity.assign(self._group_velocity_host.reshape(-1, 3))
 
-    def _rk_update(self, A: float, B: float, W: float) -> None:
+    def _rk_update(self, stage: int, A: float, B: float, W: float) -> None:
         s = self.state
         coef = integrate.StageCoefficients()
         coef.A, coef.B, coef.W = A, B, W
@@ -682,7 +745,7 @@ class Simulation:
                 s.dh_dt,
                 s.dj_dt,
                 s.dissipation_rate,
-                self.constraints,
+                self._stage_constraints[stage],
             ],
             outputs=[s.v, s.x, s.f, s.h, s.j, s.reaction, s.boundary_work, s.numerical_dissipation],
             device=self.device,
@@ -794,15 +857,16 @@ class Simulation:
 
     def _current_time_step(self) -> None:
         """dt of P-30 from the current positions over the fixed neighbour list (between reference updates)."""
-        s, d = self.state, self.device
+        s = self.state
         wp.launch(
             correction.pair_min_distance,
             dim=self.n,
             inputs=[s.x_n, self.neighbours, self.count, self.mirror_planes],
             outputs=[s.min_distance],
-            device=d,
+            device=self.device,
         )
-        self._cfl_time_step(self.info.max_neighbours, self.info.regrowths)
+        self._launch_cfl_time_step()
+        self._finish_time_step(self.info.max_neighbours, self.info.regrowths)
 
     # ------------------------------------------------------------------ driving
     def run(

@@ -1,0 +1,76 @@
+"""The optimised step (stages replayed from a captured graph, one host synchronisation per step) against the
+plain one (every kernel launched from Python): the same result to the bit on the CPU device (issue 7 asks for
+1e-12 relative; the graph replays the same launches in the same order, so nothing less than equality is
+expected)."""
+
+import numpy as np
+import pytest
+
+import warp_sph as ws
+
+
+def _pulled_block(copper: ws.Material) -> ws.Scene:
+    """A plastic copper block on two symmetry planes, its top layer pulled up with a time-dependent speed,
+    a random velocity on top: symmetry images, prescribed velocities at the three stage times, the return map."""
+    dx = 1.0e-3
+    planes = [("x", 0.0), ("y", 0.0)]
+    body = ws.box((0, 0, 0), (5 * dx, 5 * dx, 6 * dx), dx, symmetry=planes, node_faces=[("z", 6 * dx)])
+    top = ws.PrescribedVelocity("top", lambda x: x[:, 2] > 5.9 * dx, lambda t: (0.0, 0.0, 40.0 + 2.0e7 * t),
+                                components=(False, False, True))  # fmt: skip
+    v0 = np.random.default_rng(3).normal(scale=2.0, size=(body.count, 3))
+    return ws.Scene(body, copper, prescribed=[top], initial_velocity=v0, name="pulled-block")
+
+
+def _run(scene: ws.Scene, graph: bool, steps: int, regrow_at: int | None = None, **kw) -> ws.Simulation:
+    sim = ws.Simulation(scene, ws.SolverSettings(device="cpu", graph=graph, **kw))
+    for k in range(steps):
+        if k == regrow_at:  # new neighbour arrays: a captured graph must not be replayed on the old ones
+            sim._alloc_neighbours(sim.capacity + 7)
+            sim._reference_fresh = True
+        sim.step()
+    return sim
+
+
+@pytest.mark.parametrize("kw", [{}, {"reference_interval": 3, "angular_momentum_projection": True}])
+def test_graph_replay_reproduces_the_plain_step(kw: dict) -> None:
+    scene = _pulled_block(ws.Material.copper())
+    plain = _run(scene, False, 12, regrow_at=6, **kw)
+    replay = _run(scene, True, 12, regrow_at=6, **kw)
+    assert replay._graph is not None, "the pulled block is eligible for the replayed step"
+    assert plain.t == replay.t and plain.step_count == replay.step_count
+    a, b = plain.state.numpy(), replay.state.numpy()
+    moved = np.abs(a["x_n"] - scene.body.positions).max()
+    assert moved > 1e-6, "the test problem moves"
+    for name in a:
+        assert np.array_equal(a[name], b[name]), f"state '{name}' differs between the plain and the replayed step"
+    assert np.array_equal(plain.reaction("top"), replay.reaction("top"))
+    assert plain.energies() == replay.energies()
+    assert a["e_p"].max() > 0, "the return map acted"
+
+
+def test_graph_replay_with_a_ghost_wall_at_rest(copper: ws.Material) -> None:
+    """A block thrown at a frictionless ghost wall (the Taylor bar's wall): replayed, and equal to the bit."""
+    dx = 1.0e-3
+    body = ws.box((0, 0, 0), (4 * dx, 4 * dx, 4 * dx), dx, symmetry=[("x", 0.0)])
+    wall = ws.dies.FlatDie("wall", point=(0, 0, 0), normal=(0, 0, 1), ghosts=True)
+    scene = ws.Scene(
+        body, ws.Material.copper(), dies=[wall], initial_velocity=np.tile([0.0, 0.0, -60.0], (body.count, 1))
+    )
+    plain, replay = _run(scene, False, 8), _run(scene, True, 8)
+    assert replay._graph is not None and plain._graph is None
+    a, b = plain.state.numpy(), replay.state.numpy()
+    for name in a:
+        assert np.array_equal(a[name], b[name]), f"state '{name}' differs between the plain and the replayed step"
+    fa, fb = plain.die_reaction("wall"), replay.die_reaction("wall")
+    assert fa[2] < 0 and np.array_equal(fa, fb), "the wall is pushed, by the same force"
+    assert plain.energies() == replay.energies()
+
+
+def test_a_scene_with_dies_steps_without_the_graph(copper: ws.Material) -> None:
+    dx = 1.0e-3
+    body = ws.box((0, 0, 0), (4 * dx, 4 * dx, 4 * dx), dx)
+    die = ws.dies.FlatDie("top", point=(0, 0, 4.5 * dx), normal=(0, 0, -1), velocity=(0, 0, -5.0))
+    sim = ws.Simulation(ws.Scene(body, copper, dies=[die]), ws.SolverSettings(device="cpu"))
+    sim.run(steps=3)
+    assert sim._graph is None, "dies are integrated on the host at every stage: no replay"
+    assert sim.die_points[0][2] < 4.5 * dx, "the die moved"
