@@ -172,7 +172,9 @@ Q)  # session 6, issue 7: the benchmark before (session 5's code, carried as .gp
       --steps 30 --csv "$OUT/bench_$tag.csv" 2>&1 | q | tee -a "$OUT/bench.log"; }
   two graph "100000 1000000 4000000" bench/bench_elastic.py
   two base "100000 1000000 4000000" $base/bench/bench_elastic.py
-  two nograph "100000 1000000" bench/bench_elastic.py --no-graph ;;
+  two nograph "100000 1000000" bench/bench_elastic.py --no-graph
+  (cd "$OUT" && tar czf q.tgz ceilings.json graph_check.json bench.log bench_*.csv && rm -f ceilings.json \
+    graph_check.json bench.log bench_*.csv) ;;
 H)  # a short call: the Taylor bar x3, then the ghost-die plate (frictionless, dx = 2 mm, time scale 100)
   bash "$0" E
   left=$((175 - SECONDS)); [ $left -gt 20 ] && timeout $left python scenes/plate_forging.py --device cuda:0 --dx 2e-3 \
