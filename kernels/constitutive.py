@@ -127,10 +127,13 @@ def piola_stress(
     bbar_n: wp.array(dtype=wp.mat33d),
     e_n: wp.array(dtype=wp.float64),
     m: MaterialParams,
+    L: wp.array(dtype=wp.mat33d),
     P: wp.array(dtype=wp.mat33d),
+    PL: wp.array(dtype=wp.mat33d),
     p: wp.array(dtype=wp.float64),
 ):
-    """Stage stress: first Piola P = (tau / J_n) f^-T w.r.t. the reference [Pa], and p [Pa].
+    """Stage stress: first Piola P = (tau / J_n) f^-T w.r.t. the reference [Pa], P L_a [Pa] (L_a the correction
+    matrix: the flux pass gathers it once per neighbour), and p [Pa].
 
     The trial state comes from the history at t_n and the increment f f_n^-1 over the step.
     """
@@ -138,5 +141,7 @@ def piola_stress(
     fa = f[a]
     J = j[a] * J_n[a]
     tau, bbar, e = kirchhoff_update(fa * wp.inverse(f_n[a]), J, bbar_n[a], e_n[a], m)
-    P[a] = (tau / J_n[a]) * wp.transpose(wp.inverse(fa))
+    Pa = (tau / J_n[a]) * wp.transpose(wp.inverse(fa))
+    P[a] = Pa
+    PL[a] = Pa * L[a]
     p[a] = volumetric_pressure(J, m)

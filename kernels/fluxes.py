@@ -68,7 +68,7 @@ def conservation_rates(
     waves: WaveSpeeds,
     stab: Stabilisation,
     v: wp.array(dtype=wp.vec3d),
-    P: wp.array(dtype=wp.mat33d),
+    PL: wp.array(dtype=wp.mat33d),
     p: wp.array(dtype=wp.float64),
     grad_v: wp.array(dtype=wp.mat33d),
     grad_p: wp.array(dtype=wp.vec3d),
@@ -96,7 +96,7 @@ def conservation_rates(
     xa = X[a]
     Va = V[a]
     La = L[a]
-    PLa = P[a] * La
+    PLa = PL[a]
     va = v[a]
     pa = p[a]
     Ga = grad_v[a]
@@ -116,7 +116,7 @@ def conservation_rates(
         gw = wendland_c2_grad(-dX, h_smooth)
         VV = Va * V[b]
         Lb = image_tensor(e, a, L[b], planes)
-        pair = VV * (PLa * gw + image_tensor(e, a, P[b], planes) * (Lb * gw))
+        pair = VV * ((PLa + image_tensor(e, a, PL[b], planes)) * gw)
         central += pair
         pair_up = wp.vec3d()
         if stab.momentum != 0 or stab.volume != 0:

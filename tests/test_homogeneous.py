@@ -32,11 +32,11 @@ def test_homogeneous_stretch_patch(copper):
     assert np.abs(P).max() > 1e5, "the patch is stressed (test is not trivial)"
     # h = cof f (exact here since grad v is constant through each step)
     sim.update_neighbours()
-    for A, B, W, _te, _to in ws.stepper.SSP_RK3:
+    for stage, (A, B, W, _te, _to) in enumerate(ws.stepper.SSP_RK3):
         sim._stress()
         sim._gradients()
         sim._rates()
-        sim._rk_update(A, B, W)
+        sim._rk_update(stage, A, B, W)
     f, h = s.f.numpy(), s.h.numpy()
     dtG = sim.info.dt * np.abs(D).max()
     assert np.abs(h - cof(f)).max() < max(1e-13, dtG**2)

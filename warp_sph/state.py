@@ -23,7 +23,8 @@ class ParticleState:
     reference configuration ``X``; ``x_n``, ``f_n``, ``h_n``, ``j_n`` their values at t_n (the
     reference is the configuration at t_n when it is updated every step, as in the paper).
     Constant: ``mass`` [kg], ``V0`` [m^3].
-    Scratch of a stage: ``L`` correction matrix, ``P`` first Piola stress [Pa], ``p`` pressure
+    Scratch of a stage: ``L`` correction matrix, ``P`` first Piola stress [Pa], ``PL`` = P L [Pa] (the
+    corrected stress the flux pass gathers from each neighbour), ``p`` pressure
     [Pa], ``grad_v`` [1/s], ``grad_p`` [Pa/m], ``force`` [N], ``upwind_force`` [N],
     ``dh_dt`` [1/s], ``dj_dt`` [1/s], ``dissipation_rate`` of the upwind terms [W];
     ``reaction`` constraint force of the step [N];
@@ -58,6 +59,7 @@ class ParticleState:
     cond: wp.array
     min_distance: wp.array
     P: wp.array
+    PL: wp.array
     p: wp.array
     grad_v: wp.array
     grad_p: wp.array
@@ -95,7 +97,8 @@ class ParticleState:
             boundary_work=sca(np.zeros(n)), die_work=sca(np.zeros(n)), contact_dissipation=sca(np.zeros(n)),
             numerical_dissipation=sca(np.zeros(n)),
             L=mat(eye), cond=sca(np.ones(n)), min_distance=sca(np.zeros(n)),
-            P=mat(np.zeros((n, 3, 3))), p=sca(np.zeros(n)), grad_v=mat(np.zeros((n, 3, 3))),
+            P=mat(np.zeros((n, 3, 3))), PL=mat(np.zeros((n, 3, 3))), p=sca(np.zeros(n)),
+            grad_v=mat(np.zeros((n, 3, 3))),
             grad_p=vec(zeros3), force=vec(zeros3), upwind_force=vec(zeros3),
             dh_dt=mat(np.zeros((n, 3, 3))), dj_dt=sca(np.zeros(n)),
             dissipation_rate=sca(np.zeros(n)), reaction=vec(zeros3),

@@ -653,8 +653,8 @@ class Simulation:
         wp.launch(
             constitutive.piola_stress,
             dim=self.n,
-            inputs=[s.f, s.f_n, s.j, s.J, s.bbar_e, s.e_p, self.params],
-            outputs=[s.P, s.p],
+            inputs=[s.f, s.f_n, s.j, s.J, s.bbar_e, s.e_p, self.params, s.L],
+            outputs=[s.P, s.PL, s.p],
             device=self.device,
         )
 
@@ -674,7 +674,7 @@ class Simulation:
             fluxes.conservation_rates,
             dim=self.n,
             inputs=[s.X, s.V, s.J, s.L, self.neighbours, self.count, self.mirror_planes, self.h, self.waves, self.stab,
-                    s.v, s.P, s.p, s.grad_v, s.grad_p, s.f, s.h],
+                    s.v, s.PL, s.p, s.grad_v, s.grad_p, s.f, s.h],
             outputs=[s.force, s.upwind_force, s.dh_dt, s.dj_dt, s.dissipation_rate,
                      self._ghost_force["lo"], self._ghost_force["hi"], self._ghost_power],
             device=self.device,
