@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import dataclasses
 import json
 import math
 import sys
@@ -26,19 +27,32 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import warp_sph as ws  # noqa: E402
 
 
-def block_scene(n_target: int, plastic: bool = False) -> ws.Scene:
-    """A cube of about n_target particles, dx = 1 mm, copper (elastic, or Table 2 J2 plasticity), random velocity."""
+def block_scene(n_target: int, plastic: bool = False, shuffle: bool = False) -> ws.Scene:
+    """A cube of about n_target particles, dx = 1 mm, copper (elastic, or Table 2 J2 plasticity), random velocity;
+    ``shuffle``: the particles in random order instead of the lattice's (neighbours far apart in memory, as after
+    large flow: the gain a reordering by grid cell could give)."""
     side = round(n_target ** (1 / 3))
     dx = 1e-3
     body = ws.box((0, 0, 0), (side * dx,) * 3, dx)
+    if shuffle:
+        order = np.random.default_rng(1).permutation(body.count)
+        body = dataclasses.replace(body, positions=body.positions[order], volumes=body.volumes[order])
     rng = np.random.default_rng(0)
     v0 = rng.normal(scale=0.1, size=(body.count, 3))
     mat = ws.Material.copper() if plastic else ws.Material(E=117e9, nu=0.35, rho0=8930.0, name="copper-elastic")
     return ws.Scene(body, mat, initial_velocity=v0, name="elastic-block")
 
 
-def bench(device: str, n_target: int, warmup: int, steps: int, plastic: bool = False, graph: bool = True) -> dict:
-    scene = block_scene(n_target, plastic)
+def bench(
+    device: str,
+    n_target: int,
+    warmup: int,
+    steps: int,
+    plastic: bool = False,
+    graph: bool = True,
+    shuffle: bool = False,
+) -> dict:
+    scene = block_scene(n_target, plastic, shuffle)
     sim = ws.Simulation(scene, ws.SolverSettings(device=device, graph=graph))
     sim.run(steps=warmup)
     wp.synchronize_device(device)
@@ -59,6 +73,7 @@ def bench(device: str, n_target: int, warmup: int, steps: int, plastic: bool = F
         "device": wp.get_device(device).name,
         "material": scene.material.name,
         "graph": graph,
+        "shuffled": shuffle,
         "particles": sim.n,
         "steps": steps,
         "seconds": wall,
@@ -79,12 +94,13 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=20, help="timed steps")
     ap.add_argument("--plastic", action="store_true", help="J2-plastic copper (return map every stage)")
     ap.add_argument("--no-graph", action="store_true", help="launch every kernel from Python (SolverSettings.graph)")
+    ap.add_argument("--shuffle", action="store_true", help="particles in random order (no memory locality)")
     ap.add_argument("--csv", type=Path, default=None, help="append the rows to this CSV file")
     args = ap.parse_args()
     wp.config.quiet = True
     rows = []
     for n in args.sizes:
-        r = bench(args.device, n, args.warmup, args.steps, args.plastic, graph=not args.no_graph)
+        r = bench(args.device, n, args.warmup, args.steps, args.plastic, graph=not args.no_graph, shuffle=args.shuffle)
         print(json.dumps(r), flush=True)
         rows.append(r)
     if args.csv:
@@ -97,6 +113,7 @@ def main() -> None:
                         "device",
                         "material",
                         "graph",
+                        "shuffled",
                         "particles",
                         "particle_steps_per_s",
                         "pair_interactions_per_s",
@@ -107,7 +124,7 @@ def main() -> None:
                     ]
                 )
             for r in rows:
-                w.writerow([r["device"], r["material"], r["graph"], r["particles"], f"{r['particle_steps_per_s']:.4g}",
+                w.writerow([r["device"], r["material"], r["graph"], r["shuffled"], r["particles"], f"{r['particle_steps_per_s']:.4g}",
                             f"{r['pair_interactions_per_s']:.4g}", f"{r['mean_neighbours']:.1f}",
                             f"{r['ms_per_step']:.4g}", f"{r['bytes_per_particle_device']:.0f}",
                             json.dumps(r["breakdown_ms_per_step"])])  # fmt: skip
