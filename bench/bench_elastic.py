@@ -124,7 +124,8 @@ def main() -> None:
                     ]
                 )
             for r in rows:
-                w.writerow([r["device"], r["material"], r["graph"], r["shuffled"], r["particles"], f"{r['particle_steps_per_s']:.4g}",
+                w.writerow([r["device"], r["material"], r["graph"], r["shuffled"], r["particles"],
+                            f"{r['particle_steps_per_s']:.4g}",
                             f"{r['pair_interactions_per_s']:.4g}", f"{r['mean_neighbours']:.1f}",
                             f"{r['ms_per_step']:.4g}", f"{r['bytes_per_particle_device']:.0f}",
                             json.dumps(r["breakdown_ms_per_step"])])  # fmt: skip

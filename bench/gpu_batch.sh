@@ -173,6 +173,7 @@ Q)  # session 6, issue 7: the benchmark before (session 5's code, carried as .gp
   two graph "100000 1000000 4000000" bench/bench_elastic.py
   two base "100000 1000000 4000000" $base/bench/bench_elastic.py
   two nograph "100000 1000000" bench/bench_elastic.py --no-graph
+  two shuffled "1000000" bench/bench_elastic.py --shuffle
   (cd "$OUT" && tar czf q.tgz $(ls ceilings.json graph_check.json bench.log bench_*.csv 2>/dev/null); rm -f ceilings.json \
     graph_check.json bench.log bench_*.csv) ;;
 H)  # a short call: the Taylor bar x3, then the ghost-die plate (frictionless, dx = 2 mm, time scale 100)
