@@ -47,7 +47,7 @@ def correction_matrix(
     M = wp.mat33d()
     dmin = wp.float64(1.0e30)
     for k in range(count[a]):
-        e = neighbours[k, a]
+        e = neighbours[a, k]
         b = neighbour_index(e)
         d = xa - image_point(e, a, X[b], planes)
         M += V[b] * wp.outer(wendland_c2_grad(d, h), -d)
@@ -87,6 +87,6 @@ def pair_min_distance(
     xa = x[a]
     dmin = wp.float64(1.0e30)
     for k in range(count[a]):
-        e = neighbours[k, a]
+        e = neighbours[a, k]
         dmin = wp.min(dmin, wp.length(xa - image_point(e, a, x[neighbour_index(e)], planes)))
     min_distance[a] = dmin

@@ -110,7 +110,7 @@ def conservation_rates(
     g_hi = wp.vec3d()
     power = wp.float64(0.0)
     for k in range(count[a]):
-        e = neighbours[k, a]
+        e = neighbours[a, k]
         b = neighbour_index(e)
         dX = image_point(e, a, X[b], planes) - xa
         gw = wendland_c2_grad(-dX, h_smooth)

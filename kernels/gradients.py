@@ -35,7 +35,7 @@ def velocity_and_pressure_gradients(
     gv = wp.mat33d()
     gp = wp.vec3d()
     for k in range(count[a]):
-        e = neighbours[k, a]
+        e = neighbours[a, k]
         b = neighbour_index(e)
         gw = V[b] * (La * wendland_c2_grad(xa - image_point(e, a, X[b], planes), h))
         gv += wp.outer(image_velocity(e, a, v[b], planes) - va, gw)

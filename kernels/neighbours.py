@@ -1,7 +1,8 @@
-"""Neighbour search (METHOD.md §1): hash-grid query into a fixed-capacity list, stored neighbour-major.
+"""Neighbour search (METHOD.md §1): hash-grid query into a fixed-capacity (N, K) list.
 
-The list is a (K, N) array: entry k of particle a is ``neighbours[k, a]``, so the threads of a warp (consecutive a)
-read consecutive words at each k (coalesced) in every pass that walks the lists.
+Entry k of particle a is ``neighbours[a, k]``. The caller picks the memory order (kernels index through the
+array's strides): particle-major on the CPU (one thread walks its row), neighbour-major on a GPU (the threads of
+a warp, consecutive a, read consecutive words at each k: coalesced).
 
 Every pass of a step reads the list; nothing re-queries the grid. A particle with more
 neighbours than the capacity stores the first K (``count`` stays within the list, so the passes after
@@ -57,7 +58,7 @@ def build_neighbour_list(
                     d = wp.length(X[b] - q)
                     if d < radius and d > tiny:
                         if n < capacity:
-                            neighbours[n, a] = pack_neighbour(b, code)
+                            neighbours[a, n] = pack_neighbour(b, code)
                         n += 1
     count[a] = wp.min(n, capacity)
     wp.atomic_max(max_count, 0, n)
@@ -132,7 +133,7 @@ def append_die_images(
                         if d < radius and d > tiny:
                             if inside_die(slot, img, die0, die1):
                                 if n < capacity:
-                                    neighbours[n, a] = pack_neighbour(b | DIE_IMAGE_FLAG, code)
+                                    neighbours[a, n] = pack_neighbour(b | DIE_IMAGE_FLAG, code)
                                 n += 1
     count[a] = wp.min(n, capacity)
     wp.atomic_max(max_count, 0, n)

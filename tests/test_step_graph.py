@@ -74,3 +74,18 @@ def test_a_scene_with_dies_steps_without_the_graph(copper: ws.Material) -> None:
     sim.run(steps=3)
     assert sim._graph is None, "dies are integrated on the host at every stage: no replay"
     assert sim.die_points[0][2] < 4.5 * dx, "the die moved"
+
+
+def test_neighbour_major_lists_give_the_same_step(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The GPU's memory order of the neighbour lists (neighbour-major, indexed through strides) on the CPU: the
+    same entries in the same order, so the same result to the bit."""
+    scene = _pulled_block(ws.Material.copper())
+    plain = _run(scene, True, 6)
+    monkeypatch.setattr(ws.Simulation, "_neighbour_major", lambda self: True)
+    strided = _run(scene, True, 6, regrow_at=3)
+    assert not strided.neighbours.is_contiguous and plain.neighbours.is_contiguous
+    k = min(plain.capacity, strided.capacity)
+    assert np.array_equal(plain.neighbours.numpy()[:, :k], strided.neighbours.numpy()[:, :k]), "the same lists"
+    a, b = plain.state.numpy(), strided.state.numpy()
+    for name in a:
+        assert np.array_equal(a[name], b[name]), f"state '{name}' differs with neighbour-major lists"

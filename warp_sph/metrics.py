@@ -10,7 +10,7 @@ from warp_sph.stepper import Simulation
 
 def _neighbour_positions(sim: Simulation, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Neighbour indices, their positions [m] (mirror images reflected) and the validity mask."""
-    raw = sim.neighbours.numpy().T  # (N, K): row a holds a's neighbours
+    raw = sim.neighbours.numpy()  # (N, K): row a holds a's neighbours
     count = sim.count.numpy()
     nbr = raw & (MAX_PARTICLES - 1)
     code = (raw >> CODE_SHIFT) & 7  # reflected axes

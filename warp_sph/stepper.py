@@ -263,8 +263,16 @@ class Simulation:
     def _alloc_neighbours(self, capacity: int) -> None:
         self._graph = None  # a captured step refers to the old lists
         self.capacity = capacity
-        self.neighbours = wp.zeros((capacity, self.n), dtype=wp.int32, device=self.device)  # [k, a]
+        if self._neighbour_major():  # neighbour-major in memory (coalesced on a GPU), indexed [a, k]
+            self._neighbour_store = wp.zeros((capacity, self.n), dtype=wp.int32, device=self.device)
+            self.neighbours = self._neighbour_store.transpose()
+        else:  # particle-major: a CPU thread walks its own row
+            self.neighbours = wp.zeros((self.n, capacity), dtype=wp.int32, device=self.device)
         self.count = wp.zeros(self.n, dtype=wp.int32, device=self.device)
+
+    def _neighbour_major(self) -> bool:
+        """Memory order of the neighbour lists: neighbour-major on a GPU, particle-major on the CPU."""
+        return wp.get_device(self.device).is_cuda
 
     def _build_mirror_planes(self) -> list:
         """Symmetry planes handled by mirror images (all of them unless the body has plane layers)."""
