@@ -2,6 +2,7 @@
 # GPU batches (each fits one device call of 600 s). Run after sourcing .gpu/b/install.sh, or with
 # PYTHONPATH=/tmp/wsph/site:$PWD on a warm machine.  Usage: bash bench/gpu_batch.sh A|B|...|N
 # Every piece has its own timeout and writes into $OUT as it goes, so a cut-off call still returns data.
+# (Batches before session 6 ran scenes/taylor_bar.py with its old defaults, --face wall --reference-interval 1.)
 set -o pipefail
 export PYTHONUNBUFFERED=1
 export WARP_CACHE_PATH=${WARP_CACHE_PATH:-/tmp/wsph/cache}   # compiled kernels survive between warm calls

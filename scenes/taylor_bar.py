@@ -3,8 +3,14 @@
 A bar of radius r0 = 3.2 mm and length L0 = 32.4 mm of the Table 2 copper (``ws.Material.copper()``:
 rho 8930 kg/m^3, E 117 GPa, nu 0.35, tau0 0.4 GPa, linear hardening H 0.1 GPa) moves at 227 m/s
 against a rigid frictionless wall and is followed for 80 microseconds. Quarter model: mirror
-planes x = 0 and y = 0; a particle layer (half volume) on the impact face z = 0, the wall dx/2
-below it (the contact gap of METHOD.md §6), so that the face is in contact from t = 0.
+planes x = 0 and y = 0. By default the wall is a ghost die (mirror images across z = 0: full kernel
+support at the face, bonded and frictionless, the FE references' condition; the first particle layer
+dx/2 above it) and the kernel works on the undeformed bar (total Lagrangian, ``--reference-interval 0``):
+the foot of a Taylor bar stretches 2.2-2.9 times along the hoop, more than the updated-Lagrangian support
+2h = 2.6 dx holds, and the updated-Lagrangian foot grows past the published radius with resolution while the
+total-Lagrangian one converges to it (docs/VALIDATION.md §6). ``--reference-interval 1 --face wall`` is the
+paper's updated-Lagrangian scheme with kinematic contact: a particle layer (half volume) on the impact face
+z = 0, the wall dx/2 below it (the contact gap of METHOD.md §6), in contact from t = 0.
 
 Definitions (those of the published values: the outline of the deformed bar, docs/TAYLOR.md):
   length       largest minus smallest z of the particles, plus the distance c_L from the last
@@ -71,14 +77,15 @@ def parser():
     p.add_argument(
         "--reference-interval",
         type=int,
-        default=1,
-        help="steps between reference updates (1: the paper's updated Lagrangian; 0: total Lagrangian)",
+        default=0,
+        help="steps between reference updates (0, the default here: total Lagrangian, the kernel of the undeformed "
+        "bar; 1: the paper's updated Lagrangian)",
     )
     p.add_argument("--h-over-dx", type=float, default=1.3, help="smoothing length over particle spacing")
     p.add_argument(
         "--face",
         choices=["wall", "fixed", "ghost"],
-        default="wall",
+        default="ghost",
         help="impact face: 'wall' a rigid frictionless wall (unilateral kinematic contact, the face may lift "
         "off); 'fixed' u_z = 0 held on the particle layer of the face, radial motion free (the condition of "
         "the FE references: Simo 1992, Foulk et al. 2021); 'ghost' the wall as a ghost die (mirror images: "

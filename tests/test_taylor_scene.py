@@ -1,9 +1,11 @@
 """Issue 9: the Taylor bar impact scene at a coarse resolution (3 particles across r0 = 3.2 mm, 240
-particles in the quarter, about 7400 steps, 35-40 s on one CPU core): the bar shortens and mushrooms
-towards the published final shape, the rear end stays elastic, and the energy balance holds.
+particles in the quarter, about 5300 steps, 25-30 s on one CPU core), with the scene's defaults (ghost wall,
+total-Lagrangian kernel): the bar shortens and mushrooms towards the published final shape, the rear end stays
+elastic, and the energy balance holds.
 
-Measured at this resolution (docs/TAYLOR.md): length 22.28 mm, foot radius 6.73 mm, (KE + IE + W_p)/KE0
-= 0.838 at 80 us (contact 2.0%, upwind terms 14.2% of KE0).
+Measured at this resolution: length 22.04 mm, foot radius 6.52 mm, (KE + IE + W_p)/KE0 = 0.898 at 80 us
+(upwind terms 9.9% of KE0; the ghost wall dissipates nothing). With the updated-Lagrangian scheme and the
+kinematic wall (``--reference-interval 1 --face wall``): 22.28 mm, 6.73 mm, 0.838 (contact 2.0%, upwind 14.2%).
 """
 
 import math
@@ -41,7 +43,8 @@ def test_bar_shortens_and_mushrooms_towards_the_published_shape(coarse_run):
     # the right way by at least half the published change
     assert length < taylor_bar.L0 - 0.5 * (taylor_bar.L0 - length_pub), f"length {1e3 * length:.2f} mm"
     assert radius > taylor_bar.R0 + 0.5 * (radius_pub - taylor_bar.R0), f"foot radius {1e3 * radius:.2f} mm"
-    # and not beyond the published shape by more than the coarse-resolution error (measured 4% and 7% short)
+    # and not beyond the published shape by more than the coarse-resolution error (measured: length 2.9% long,
+    # foot radius 9.8% short)
     length_lo = 1e-3 * taylor_bar.published_range("final_length_mm")[0]
     radius_hi = 1e-3 * taylor_bar.published_range("final_foot_radius_mm")[1]
     assert abs(length - length_lo) < 0.15 * length_lo, f"length {1e3 * length:.2f} mm vs {1e3 * length_lo:.2f} mm"
@@ -68,7 +71,7 @@ def test_energy_within_the_dissipation_bound(coarse_run):
     """KE + IE + W_p may only fall (the upwind terms and the kinematic contact dissipate, nothing does work
     on the bar: the wall is fixed and the mirror planes do no work). Tolerances: 1e-9 KE0 above KE0 (float64
     round-off of sums over 240 particles and 7400 increments of plastic work is about 1e-12 KE0), 1e-6 KE0
-    rise between two records (measured: it never rises); at most 25% lost (measured 16.2% at r0/3, 13.8%
+    rise between two records (measured: it never rises); at most 25% lost (measured 10.2% at r0/3, 9.3%
     at r0/4: first-order upwind dissipation, which falls with dx; more would mean the scheme, not
     plasticity, took the impact energy)."""
     _, hist = coarse_run
