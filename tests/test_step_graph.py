@@ -89,3 +89,27 @@ def test_neighbour_major_lists_give_the_same_step(monkeypatch: pytest.MonkeyPatc
     a, b = plain.state.numpy(), strided.state.numpy()
     for name in a:
         assert np.array_equal(a[name], b[name]), f"state '{name}' differs with neighbour-major lists"
+
+
+def test_a_failed_capture_falls_back_to_plain_launches(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Where the device cannot capture (an old driver), the step warns once and launches one by one: same result."""
+    scene = _pulled_block(ws.Material.copper())
+    plain = _run(scene, False, 4)
+
+    class NoCapture:
+        def __init__(self, *args, **kwargs) -> None:
+            pass
+
+        def __enter__(self):
+            raise RuntimeError("capture not supported here")
+
+        def __exit__(self, *exc) -> None:
+            return None
+
+    monkeypatch.setattr(ws.stepper.wp, "ScopedCapture", NoCapture)
+    with pytest.warns(RuntimeWarning, match="graph capture failed"):
+        fallback = _run(scene, True, 4)
+    assert fallback._graph is None and fallback._graph_unavailable
+    a, b = plain.state.numpy(), fallback.state.numpy()
+    for name in a:
+        assert np.array_equal(a[name], b[name]), f"state '{name}' differs after the fallback"

@@ -19,6 +19,7 @@ import dataclasses
 import json
 import math
 import time
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -262,6 +263,7 @@ class Simulation:
 
     def _alloc_neighbours(self, capacity: int) -> None:
         self._graph = None  # a captured step refers to the old lists
+        self._graph_unavailable = getattr(self, "_graph_unavailable", False)
         self.capacity = capacity
         if self._neighbour_major():  # neighbour-major in memory (coalesced on a GPU), indexed [a, k]
             self._neighbour_store = wp.zeros((capacity, self.n), dtype=wp.int32, device=self.device)
@@ -542,7 +544,7 @@ class Simulation:
         :meth:`_stages_and_commit` then reads only device arrays and values fixed at capture. Moving dies and
         friction take positions and weights integrated on the host at each stage, so only dies at rest that
         act through frictionless ghost planes (a rigid wall) allow it; phase profiling times each launch."""
-        if not self.settings.graph or self.profile is not None:
+        if not self.settings.graph or self.profile is not None or self._graph_unavailable:
             return False
         return all(self._at_rest_frictionless_ghost(d) for d in self.scene.dies)
 
@@ -556,8 +558,19 @@ class Simulation:
         """Replay the stages and the commit from a graph, captured on first use (and after the neighbour
         lists were reallocated): the same launches in the same order, so the same result to the bit."""
         if self._graph is None:
-            with wp.ScopedCapture(device=self.device) as capture:
+            try:
+                with wp.ScopedCapture(device=self.device) as capture:
+                    self._stages_and_commit()  # recorded, not run
+            except Exception as err:  # a device or driver that cannot capture: launch one by one from now on
+                self._graph_unavailable = True
+                warnings.warn(
+                    f"graph capture failed on {self.device} ({err}); the step launches its kernels one by one "
+                    "(the same result, more launch overhead). SolverSettings(graph=False) silences this.",
+                    RuntimeWarning,
+                    stacklevel=3,
+                )
                 self._stages_and_commit()
+                return
             self._graph = capture.graph
         wp.capture_launch(self._graph)
 
