@@ -51,9 +51,10 @@ def bench(
     plastic: bool = False,
     graph: bool = True,
     shuffle: bool = False,
+    skin: float = 0.0,
 ) -> dict:
     scene = block_scene(n_target, plastic, shuffle)
-    sim = ws.Simulation(scene, ws.SolverSettings(device=device, graph=graph))
+    sim = ws.Simulation(scene, ws.SolverSettings(device=device, graph=graph, verlet_skin=skin))
     sim.run(steps=warmup)
     wp.synchronize_device(device)
     t0 = time.perf_counter()
@@ -74,6 +75,8 @@ def bench(
         "material": scene.material.name,
         "graph": graph,
         "shuffled": shuffle,
+        "verlet_skin": skin,
+        "candidate_builds": sim.candidate_builds,
         "particles": sim.n,
         "steps": steps,
         "seconds": wall,
@@ -95,12 +98,22 @@ def main() -> None:
     ap.add_argument("--plastic", action="store_true", help="J2-plastic copper (return map every stage)")
     ap.add_argument("--no-graph", action="store_true", help="launch every kernel from Python (SolverSettings.graph)")
     ap.add_argument("--shuffle", action="store_true", help="particles in random order (no memory locality)")
+    ap.add_argument("--skin", type=float, default=0.0, help="Verlet skin [dx] (SolverSettings.verlet_skin)")
     ap.add_argument("--csv", type=Path, default=None, help="append the rows to this CSV file")
     args = ap.parse_args()
     wp.config.quiet = True
     rows = []
     for n in args.sizes:
-        r = bench(args.device, n, args.warmup, args.steps, args.plastic, graph=not args.no_graph, shuffle=args.shuffle)
+        r = bench(
+            args.device,
+            n,
+            args.warmup,
+            args.steps,
+            args.plastic,
+            graph=not args.no_graph,
+            shuffle=args.shuffle,
+            skin=args.skin,
+        )
         print(json.dumps(r), flush=True)
         rows.append(r)
     if args.csv:
@@ -114,6 +127,7 @@ def main() -> None:
                         "material",
                         "graph",
                         "shuffled",
+                        "verlet_skin",
                         "particles",
                         "particle_steps_per_s",
                         "pair_interactions_per_s",
@@ -124,7 +138,7 @@ def main() -> None:
                     ]
                 )
             for r in rows:
-                w.writerow([r["device"], r["material"], r["graph"], r["shuffled"], r["particles"],
+                w.writerow([r["device"], r["material"], r["graph"], r["shuffled"], r["verlet_skin"], r["particles"],
                             f"{r['particle_steps_per_s']:.4g}",
                             f"{r['pair_interactions_per_s']:.4g}", f"{r['mean_neighbours']:.1f}",
                             f"{r['ms_per_step']:.4g}", f"{r['bytes_per_particle_device']:.0f}",

@@ -13,7 +13,16 @@ it stay in bounds) and reports its true count in ``max_count``, so the caller se
 import warp as wp
 
 from kernels.contact import MeshDie, die_distance
-from kernels.mirror import DIE_IMAGE_FLAG, MirrorPlanes, pack_neighbour, plane_value, reflect_across, reflect_point
+from kernels.mirror import (
+    DIE_IMAGE_FLAG,
+    MirrorPlanes,
+    image_point,
+    neighbour_index,
+    pack_neighbour,
+    plane_value,
+    reflect_across,
+    reflect_point,
+)
 
 wp.set_module_options({"enable_backward": False})
 
@@ -62,6 +71,40 @@ def build_neighbour_list(
                         n += 1
     count[a] = wp.min(n, capacity)
     wp.atomic_max(max_count, 0, n)
+
+
+@wp.kernel
+def select_neighbours(
+    X: wp.array(dtype=wp.vec3d),
+    X_built: wp.array(dtype=wp.vec3d),
+    radius: wp.float64,
+    planes: MirrorPlanes,
+    candidates: wp.array2d(dtype=wp.int32),
+    candidate_count: wp.array(dtype=wp.int32),
+    capacity: wp.int32,
+    neighbours: wp.array2d(dtype=wp.int32),
+    count: wp.array(dtype=wp.int32),
+    max_count: wp.array(dtype=wp.int32),
+    minus_displacement: wp.array(dtype=wp.float64),
+):
+    """Verlet skin: the entries of a's candidate list (built with the support plus a skin, at X_built) within the
+    support ``radius`` of X_a now [m], in the candidates' order; and -|X_a - X_built[a]| [m] (negated, so that a
+    chunked minimum gives the largest displacement since the candidates were built: the list is complete while
+    it is below half the skin)."""
+    a = wp.tid()
+    xa = X[a]
+    n = int(0)
+    tiny = wp.float64(1.0e-9) * radius
+    for k in range(candidate_count[a]):
+        e = candidates[a, k]
+        d = wp.length(image_point(e, a, X[neighbour_index(e)], planes) - xa)
+        if d < radius and d > tiny:
+            if n < capacity:
+                neighbours[a, n] = e
+            n += 1
+    count[a] = wp.min(n, capacity)
+    wp.atomic_max(max_count, 0, n)
+    minus_displacement[a] = -wp.length(xa - X_built[a])
 
 
 @wp.func

@@ -113,3 +113,34 @@ def test_a_failed_capture_falls_back_to_plain_launches(monkeypatch: pytest.Monke
     a, b = plain.state.numpy(), fallback.state.numpy()
     for name in a:
         assert np.array_equal(a[name], b[name]), f"state '{name}' differs after the fallback"
+
+
+def test_verlet_skin_gives_the_same_neighbours_and_step() -> None:
+    """Verlet skin (issue 7): neighbour lists selected from candidates built with 2h + 0.3 dx and rebuilt only when
+    a particle has moved 0.15 dx: at every step the same neighbour sets as the plain query, and the state after
+    80 steps within 1e-12 relative (the lists' order differs, so the sums round differently)."""
+    scene = _pulled_block(ws.Material.copper())
+    plain = ws.Simulation(scene, ws.SolverSettings(device="cpu"))
+    skin = ws.Simulation(scene, ws.SolverSettings(device="cpu", verlet_skin=0.3))
+    for _ in range(80):
+        plain.step()
+        skin.step()
+        np.testing.assert_array_equal(plain.count.numpy(), skin.count.numpy())
+    rows_p, rows_s = plain.neighbours.numpy(), skin.neighbours.numpy()
+    for a in range(plain.n):
+        c = plain.count.numpy()[a]
+        assert sorted(rows_p[a, :c]) == sorted(rows_s[a, :c]), f"particle {a} has other neighbours"
+    assert 2 <= skin.candidate_builds < 20, f"{skin.candidate_builds} candidate builds in 80 steps"
+    a, b = plain.state.numpy(), skin.state.numpy()
+    for name in ("x_n", "v_n", "F", "J", "e_p", "L"):
+        scale = np.abs(a[name]).max()
+        assert np.abs(a[name] - b[name]).max() <= 1e-12 * scale, f"state '{name}' differs beyond round-off"
+
+
+def test_verlet_skin_is_refused_with_ghost_dies() -> None:
+    dx = 1.0e-3
+    body = ws.box((0, 0, 0), (4 * dx, 4 * dx, 4 * dx), dx)
+    wall = ws.dies.FlatDie("wall", point=(0, 0, 0), normal=(0, 0, 1), ghosts=True)
+    scene = ws.Scene(body, ws.Material.copper(), dies=[wall])
+    with pytest.raises(ws.InputError, match="verlet_skin"):
+        ws.Simulation(scene, ws.SolverSettings(device="cpu", verlet_skin=0.3))

@@ -40,6 +40,11 @@ class SolverSettings:
             a forging squeezes a few particle pairs together at a die corner, the paper's rule lets
             those pairs shrink dt tenfold (docs/VALIDATION.md §4 measures 0.5 as stable and
             result-neutral there).
+        verlet_skin: Verlet skin as a fraction of dx [-]: the hash grid and candidate lists of radius 2h + skin
+            are rebuilt only once some particle has moved more than half the skin since they were built; the
+            neighbour lists (selected from the candidates), L_a, the kernel values and the reference are still
+            those of the current configuration at every step, so the result is that of the plain rebuild up to
+            the summation order. 0 (default) queries the grid at every step. Not with ghost dies.
         graph: Replay the three RK stages and the commit of a step from a captured graph (CUDA graph on
             a GPU, Warp's recorded launch list on the CPU) where the step allows it (no rigid or ghost
             dies): the same kernels in the same order, so the same result to the bit, with one launch
@@ -61,6 +66,7 @@ class SolverSettings:
     reference_interval: int = 1
     mass_scaling: float = 1.0
     cfl_length_floor: float = 0.0
+    verlet_skin: float = 0.0
     graph: bool = True
 
     def __post_init__(self) -> None:
@@ -82,5 +88,7 @@ class SolverSettings:
             raise InputError("health_check_interval must be >= 1 step.")
         if not self.dt_max > 0:
             raise InputError(f"dt_max = {self.dt_max} s must be positive.")
+        if not (0.0 <= self.verlet_skin <= 2.0):
+            raise InputError(f"verlet_skin = {self.verlet_skin} must lie in [0, 2] (of dx; 0: no skin).")
         if not self.cond_limit > 1:
             raise InputError(f"cond_limit = {self.cond_limit} must exceed 1.")

@@ -201,10 +201,31 @@ class Simulation:
         self._tresca_cap = wp.zeros(self.n, dtype=wp.float64, device=d)
         self._die_structs = [self._die_struct(die) for die in scene.dies]
         self._check_initial_contact()
+        self._init_verlet_skin()
         v0 = scene.velocity0()
         self.kinetic0 = float(0.5 * np.sum(mat.rho0 * body.volumes * np.sum(v0 * v0, axis=1)))  # [J] at t = 0
 
     # ------------------------------------------------------------------ set-up
+    def _init_verlet_skin(self) -> None:
+        """Candidate lists of the Verlet skin (SolverSettings.verlet_skin), built at the first step."""
+        self.candidate_builds = 0
+        self._skin = self.settings.verlet_skin * self.dx
+        self._candidates_stale = True
+        if self._skin <= 0:
+            return
+        ghosts = [die.name for die in self.scene.dies if getattr(die, "ghosts", False)]
+        if ghosts:
+            raise InputError(
+                f"verlet_skin = {self.settings.verlet_skin} with ghost dies {ghosts}: their planes move against the "
+                "particles, which the skin's displacement check does not see; use verlet_skin = 0 with ghost dies."
+            )
+        d, r = self.device, (self.support + self._skin) / self.dx
+        self._alloc_candidates(int(math.ceil(1.3 * 4.0 / 3.0 * math.pi * r**3)) + 8)
+        self._X_built = wp.zeros(self.n, dtype=wp.vec3d, device=d)
+        self._minus_displacement = wp.zeros(self.n, dtype=wp.float64, device=d)
+        self._max_candidates = wp.zeros(1, dtype=wp.int32, device=d)
+        self._partial_displacement = wp.zeros(self.n_chunks, dtype=wp.float64, device=d)
+
     def _die_struct(self, die) -> contact.PlaneDie | contact.MeshDie:
         """The kernel-side description of a die (velocity, position filled in each stage)."""
         if isinstance(die, MeshDie):
@@ -265,12 +286,15 @@ class Simulation:
         self._graph = None  # a captured step refers to the old lists
         self._graph_unavailable = getattr(self, "_graph_unavailable", False)
         self.capacity = capacity
-        if self._neighbour_major():  # neighbour-major in memory (coalesced on a GPU), indexed [a, k]
-            self._neighbour_store = wp.zeros((capacity, self.n), dtype=wp.int32, device=self.device)
-            self.neighbours = self._neighbour_store.transpose()
-        else:  # particle-major: a CPU thread walks its own row
-            self.neighbours = wp.zeros((self.n, capacity), dtype=wp.int32, device=self.device)
+        self.neighbours = self._new_list(capacity)
         self.count = wp.zeros(self.n, dtype=wp.int32, device=self.device)
+
+    def _new_list(self, capacity: int) -> wp.array:
+        """An (N, capacity) int32 list indexed [a, k]: neighbour-major in memory on a GPU (a strided view: a warp
+        reads consecutive words at each k), particle-major on the CPU (a thread walks its own row)."""
+        if self._neighbour_major():
+            return wp.zeros((capacity, self.n), dtype=wp.int32, device=self.device).transpose()
+        return wp.zeros((self.n, capacity), dtype=wp.int32, device=self.device)
 
     def _neighbour_major(self) -> bool:
         """Memory order of the neighbour lists: neighbour-major on a GPU, particle-major on the CPU."""
@@ -588,21 +612,38 @@ class Simulation:
 
         One host synchronisation: the overflow flag and dt are read together after the correction and the
         CFL reduction have been queued (the lists never overflow their rows, see kernels/neighbours.py); on
-        an overflow the capacity grows and the three passes are redone."""
+        an overflow the capacity grows and the three passes are redone. With a Verlet skin the lists are
+        selected from candidate lists (support + skin) that are rebuilt only once some particle has moved more
+        than half the skin since they were built (checked at the same synchronisation; then the passes are
+        redone on fresh candidates)."""
         s, d = self.state, self.device
-        self.grid.build(s.X, self.support)
+        skin = self.settings.verlet_skin > 0
+        if not skin:
+            self.grid.build(s.X, self.support)
         if self._ghost_mesh:
             self._place_die_tangent_planes()
         regrowths = 0
         while True:
             self.max_count.zero_()
-            wp.launch(
-                neighbours.build_neighbour_list,
-                dim=self.n,
-                inputs=[self.grid.id, s.X, self.support, self.mirror_planes, self.capacity],
-                outputs=[self.neighbours, self.count, self.max_count],
-                device=d,
-            )
+            if skin:
+                if self._candidates_stale:
+                    self._build_candidates()
+                wp.launch(
+                    neighbours.select_neighbours,
+                    dim=self.n,
+                    inputs=[s.X, self._X_built, self.support, self.mirror_planes, self._candidates,
+                            self._candidate_count, self.capacity],
+                    outputs=[self.neighbours, self.count, self.max_count, self._minus_displacement],
+                    device=d,
+                )  # fmt: skip
+            else:
+                wp.launch(
+                    neighbours.build_neighbour_list,
+                    dim=self.n,
+                    inputs=[self.grid.id, s.X, self.support, self.mirror_planes, self.capacity],
+                    outputs=[self.neighbours, self.count, self.max_count],
+                    device=d,
+                )
             if self._ghost_mesh:
                 dies = [self._die_structs[self._ghost_mesh[slot]] for slot in (0, min(1, len(self._ghost_mesh) - 1))]
                 wp.launch(
@@ -622,11 +663,50 @@ class Simulation:
             )
             self._launch_cfl_time_step()
             max_count = int(self.max_count.numpy()[0])  # the step's host synchronisation
+            if skin and self._largest_displacement() > 0.5 * self._skin:
+                self._candidates_stale = True  # a pair may have entered the support unseen: fresh candidates
+                continue
             if max_count <= self.capacity:
                 break
             self._alloc_neighbours(int(math.ceil(1.25 * max_count)))  # grow and redo: never truncate
             regrowths += 1
         self._finish_time_step(max_count, regrowths)
+
+    def _build_candidates(self) -> None:
+        """Hash grid and candidate lists of radius support + skin at the current X (grown on overflow)."""
+        s, radius = self.state, self.support + self._skin
+        self.grid.build(s.X, radius)
+        while True:
+            self._max_candidates.zero_()
+            wp.launch(
+                neighbours.build_neighbour_list,
+                dim=self.n,
+                inputs=[self.grid.id, s.X, radius, self.mirror_planes, self._candidate_capacity],
+                outputs=[self._candidates, self._candidate_count, self._max_candidates],
+                device=self.device,
+            )
+            most = int(self._max_candidates.numpy()[0])
+            if most <= self._candidate_capacity:
+                break
+            self._alloc_candidates(int(math.ceil(1.25 * most)))
+        wp.copy(self._X_built, s.X)
+        self._candidates_stale = False
+        self.candidate_builds += 1
+
+    def _alloc_candidates(self, capacity: int) -> None:
+        self._candidate_capacity = capacity
+        self._candidates = self._new_list(capacity)
+        self._candidate_count = wp.zeros(self.n, dtype=wp.int32, device=self.device)
+
+    def _largest_displacement(self) -> float:
+        """max_a |X_a - X_built[a]| [m] (a deterministic chunked reduction)."""
+        wp.launch(
+            reduce.chunk_min,
+            dim=self.n_chunks,
+            inputs=[self._minus_displacement, self.n, self.chunk, self._partial_displacement],
+            device=self.device,
+        )
+        return -float(np.min(self._partial_displacement.numpy()))
 
     def _launch_cfl_time_step(self) -> None:
         """dt = alpha min |x_a - x_b| / c_p (P-30) from s.min_distance into self.dt, on the device."""
@@ -980,6 +1060,7 @@ class Simulation:
         self.die_points = [np.array(p) for p in meta["die_points"]]
         if meta["capacity"] != self.capacity:
             self._alloc_neighbours(int(meta["capacity"]))
+        self._candidates_stale = True
         self.update_neighbours()  # neighbour lists and L of the restored reference
         self._reference_fresh = bool(meta.get("reference_fresh", True))
 
