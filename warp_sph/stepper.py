@@ -63,16 +63,20 @@ def resolve_device(name: str) -> str:
     return name
 
 
-def estimate_device_bytes(n: int, capacity: int, n_dies: int = 0) -> int:
+def estimate_device_bytes(n: int, capacity: int, n_dies: int = 0, candidate_capacity: int = 0) -> int:
     """Device memory a run of n particles with neighbour capacity K needs [bytes].
 
     Per particle: every ParticleState array (counted from the dataclass itself, float64), one vec3
     force per die, the neighbour list (K int32) and its count, the Tresca scratch, output scratch
-    (2 float64) and the hash grid (4 int32); plus a 5% margin for the allocator's rounding.
+    (2 float64) and the hash grid (4 int32); with a Verlet skin the candidate list (``candidate_capacity``
+    int32), its count, the positions it was built at and the displacement scratch; plus a 5% margin for the
+    allocator's rounding.
     """
     one = ParticleState.create(np.zeros((1, 3)), np.ones(1), 1.0, np.zeros((1, 3)), "cpu")
     state = sum(a.capacity for a in one.numpy_arrays())
     per_particle = state + n_dies * 24 + 4 * capacity + 4 + 8 + 2 * 8 + 4 * 4
+    if candidate_capacity:
+        per_particle += 4 * candidate_capacity + 4 + 24 + 8
     return int(1.05 * n * per_particle) + 1024 * (8 + 24 * 4 + 72)
 
 
@@ -219,8 +223,8 @@ class Simulation:
                 f"verlet_skin = {self.settings.verlet_skin} with ghost dies {ghosts}: their planes move against the "
                 "particles, which the skin's displacement check does not see; use verlet_skin = 0 with ghost dies."
             )
-        d, r = self.device, (self.support + self._skin) / self.dx
-        self._alloc_candidates(int(math.ceil(1.3 * 4.0 / 3.0 * math.pi * r**3)) + 8)
+        d = self.device
+        self._alloc_candidates(self._candidate_capacity_for(self._skin))
         self._X_built = wp.zeros(self.n, dtype=wp.vec3d, device=d)
         self._minus_displacement = wp.zeros(self.n, dtype=wp.float64, device=d)
         self._max_candidates = wp.zeros(1, dtype=wp.int32, device=d)
@@ -267,7 +271,9 @@ class Simulation:
         dev = wp.get_device(self.device)
         if not dev.is_cuda:
             return
-        need = estimate_device_bytes(self.n, self.capacity, n_dies)
+        skin = self.settings.verlet_skin * self.dx
+        candidates = self._candidate_capacity_for(skin) if skin > 0 else 0
+        need = estimate_device_bytes(self.n, self.capacity, n_dies, candidates)
         free = dev.free_memory
         if need > 0.9 * free:
             fit = int(0.9 * free / (need / self.n))
@@ -692,6 +698,11 @@ class Simulation:
         wp.copy(self._X_built, s.X)
         self._candidates_stale = False
         self.candidate_builds += 1
+
+    def _candidate_capacity_for(self, skin: float) -> int:
+        """Initial candidate-list width: the lattice count in the sphere of radius 2h + skin [m], with margin."""
+        r = (self.support + skin) / self.dx
+        return int(math.ceil(1.3 * 4.0 / 3.0 * math.pi * r**3)) + 8
 
     def _alloc_candidates(self, capacity: int) -> None:
         self._candidate_capacity = capacity
