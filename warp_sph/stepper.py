@@ -492,7 +492,10 @@ class Simulation:
                 setattr(cs, name, getattr(c, name))
             cs.group_velocity = self._group_velocity[stage * ng : (stage + 1) * ng]
             self._stage_constraints.append(cs)
-        self._group_velocity_host = np.zeros((3, ng, 3))
+        # host staging buffer of the three stages' group velocities (pinned on a GPU machine: copied without a sync
+        # or an allocation; it is rewritten only after the step's synchronisation, when the last copy is done)
+        pinned = wp.get_device(d).is_cuda
+        self._group_velocity_staging = wp.zeros(3 * ng, dtype=wp.vec3d, device="cpu", pinned=pinned)
         # the initial velocity honours the constraints
         v0 = self.state.v.numpy()
         for k, pl in enumerate(planes):
@@ -831,10 +834,11 @@ class Simulation:
         """The prescribed group velocities at the three stages' output times, in one host-to-device copy."""
         if not self.scene.prescribed:
             return
+        host = self._group_velocity_staging.numpy().reshape(3, -1, 3)  # a view of the staging buffer
         for stage, (_, _, _, _, t_out) in enumerate(SSP_RK3):
             for g, pv in enumerate(self.scene.prescribed):
-                self._group_velocity_host[stage, g] = pv.value(t + t_out * dt)
-        self._group_velocity.assign(self._group_velocity_host.reshape(-1, 3))
+                host[stage, g] = pv.value(t + t_out * dt)
+        wp.copy(self._group_velocity, self._group_velocity_staging)
 
     def _rk_update(self, stage: int, A: float, B: float, W: float) -> None:
         s = self.state
