@@ -159,6 +159,7 @@ class Simulation:
         self.capacity = self.settings.neighbour_capacity or int(math.ceil(1.3 * 4.0 / 3.0 * math.pi * r**3)) + 8
         self._check_memory(len(scene.dies))  # before allocating anything on the device
         self.state = ParticleState.create(body.positions, body.volumes, mat.rho0, scene.velocity0(), d)
+        self._graph_unavailable = False  # set when this device cannot capture the step (then: plain launches)
         self._alloc_neighbours(self.capacity)
         extent = body.positions.max(axis=0) - body.positions.min(axis=0)
         dim = self.settings.grid_dim or int(np.clip(np.ceil(extent.max() / self.support) + 4, 8, 128))
@@ -290,7 +291,6 @@ class Simulation:
 
     def _alloc_neighbours(self, capacity: int) -> None:
         self._graph = None  # a captured step refers to the old lists
-        self._graph_unavailable = getattr(self, "_graph_unavailable", False)
         self.capacity = capacity
         self.neighbours = self._new_list(capacity)
         self.count = wp.zeros(self.n, dtype=wp.int32, device=self.device)
