@@ -471,7 +471,7 @@ class Simulation:
                         "give one (vx, vy, vz) per selected particle."
                     )
                 particle_velocity[sel] = vel
-        c = integrate.Constraints()
+        c = integrate.Constraints()  # the fields the three stages share; each stage gets its own group velocities
         c.plane_mask = wp.array(mask, dtype=wp.int32, device=d)
         c.plane_normal = wp.array(np.array([p.normal for p in planes] or [[0.0, 0, 0]]), dtype=wp.vec3d, device=d)
         c.plane_offset = wp.array(np.array([p.offset for p in planes] or [0.0]), dtype=wp.float64, device=d)
@@ -479,11 +479,9 @@ class Simulation:
         c.group = wp.array(group, dtype=wp.int32, device=d)
         ng = max(1, len(self.scene.prescribed))
         self._group_velocity = wp.zeros(3 * ng, dtype=wp.vec3d, device=d)  # the three stages' rows
-        c.group_velocity = self._group_velocity[0:ng]
         bits = [pv.component_bits for pv in self.scene.prescribed] or [0]
         c.group_components = wp.array(np.array(bits, dtype=np.int32), dtype=wp.int32, device=d)
         c.particle_velocity = wp.array(particle_velocity, dtype=wp.vec3d, device=d)
-        self.constraints = c
         self._stage_constraints = []
         for stage in range(3):
             cs = integrate.Constraints()
