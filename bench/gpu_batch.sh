@@ -180,6 +180,22 @@ Q)  # session 6, issue 7: the benchmark before (session 5's code, carried as .gp
     --plastic --sizes 4000000 --warmup 5 --steps 30 --csv "$OUT/bench_graph.csv" 2>&1 | q | tee -a "$OUT/bench.log"
   (cd "$OUT" && tar czf q.tgz $(ls ceilings.json graph_check.json bench.log bench_*.csv 2>/dev/null); rm -f ceilings.json \
     graph_check.json bench.log bench_*.csv) ;;
+R)  # session 7: what the CPU cannot reach, most needed first: the total-Lagrangian Taylor bar at N = 16 and 12
+    # (issue 9), the benchmark of Q once (issue 7), the hub at dx = 0.5 mm (issue 5), the necking bar at r0/32
+    # (issue 3); resumable like P (call again on a warm machine with BUDGET = seconds)
+  d=gpu_runs; mkdir -p $d; end=$((SECONDS + ${BUDGET:-540}))
+  left() { echo $((end - SECONDS)); }
+  run1() { local name=$1; shift; [ -f $d/$name/summary.json ] && grep -q '"completed"' $d/$name/summary.json && return
+    local t=$(left); [ $t -lt 30 ] && return; local r=""; [ -f $d/$name/checkpoint.npz ] && r="--resume"
+    timeout $t "$@" --frames 0 --quiet --checkpoint-minutes 1 --out $d/$name $r >> $d/$name.log 2>&1; }
+  for n in 16 12; do run1 taylor_ghost_tl_n$n python scenes/taylor_bar.py --device cuda:0 \
+    --dx $(python -c "print(3.2e-3/$n)") --face ghost --reference-interval 0 --no-snapshots; done
+  tail -n 2 $d/*.log > "$OUT/tails.txt"; (cd $d && tar czf "$OUT/runs.tgz" --exclude='checkpoint.npz' --exclude='*.png' *)
+  [ -f q.done ] || { [ $(left) -gt 200 ] && BUDGET=$(( $(left) < 260 ? $(left) : 260 )) bash "$0" Q && touch q.done; }
+  run1 hub_dx0.5_ghost python scenes/complex_die_forging.py --device cuda:0 --dx 5e-4 --time-scale 100 --ghost-dies --no-snapshots
+  run1 necking_n32_ts10 python scenes/necking_bar.py --device cuda:0 --dx $(python -c "print(6.413e-3/32)") --time-scale 10
+  tail -n 2 $d/*.log > "$OUT/tails.txt"
+  (cd $d && tar czf "$OUT/runs.tgz" --exclude='checkpoint.npz' --exclude='*.png' *) ;;
 H)  # a short call: the Taylor bar x3, then the ghost-die plate (frictionless, dx = 2 mm, time scale 100)
   bash "$0" E
   left=$((175 - SECONDS)); [ $left -gt 20 ] && timeout $left python scenes/plate_forging.py --device cuda:0 --dx 2e-3 \
