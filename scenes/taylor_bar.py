@@ -223,21 +223,27 @@ def plot(hist: dict[str, np.ndarray], path: Path, label: str = "warp-sph") -> No
     a1.plot(t, 1e3 * hist["length"], "C0-", label=label)
     a2.plot(t, 1e3 * hist["foot_radius"], "C0-", label=f"{label} (max r + dx/2)")
     a2.plot(t, 1e3 * hist["foot_radius_r0"], "C0:", label=f"{label} (max r + c_R)")
-    for k, r in enumerate(read_published()):
-        style = {"color": f"0.{2 + k}", "linestyle": ["--", "-.", ":"][k % 3], "linewidth": 1}
-        if r["final_length_mm"] is not None:
-            a1.axhline(r["final_length_mm"], label=str(r["label"]), **style)
-        if r["final_foot_radius_mm"] is not None:
-            a2.axhline(r["final_foot_radius_mm"], label=str(r["label"]), **style)
-    a1.set_ylabel("length of the bar [mm]")
-    a2.set_ylabel("radius of the impact face [mm]")
-    for a in (a1, a2):
-        a.set_xlabel("time [us]")
-        a.grid(alpha=0.3)
-        a.legend(fontsize=7)
+    finish_axes(a1, a2, "radius of the impact face [mm]")
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
+
+
+def finish_axes(length_ax, radius_ax, radius_label: str) -> None:
+    """Draw the published final length and foot radius [mm] as horizontal lines on the two axes of a
+    length / foot-radius against time [us] figure, and label, grid and legend both."""
+    for k, r in enumerate(read_published()):
+        style = {"color": f"0.{2 + k}", "linestyle": ["--", "-.", ":"][k % 3], "linewidth": 1}
+        if r["final_length_mm"] is not None:
+            length_ax.axhline(r["final_length_mm"], label=str(r["label"]), **style)
+        if r["final_foot_radius_mm"] is not None:
+            radius_ax.axhline(r["final_foot_radius_mm"], label=str(r["label"]), **style)
+    length_ax.set_ylabel("length of the bar [mm]")
+    radius_ax.set_ylabel(radius_label)
+    for a in (length_ax, radius_ax):
+        a.set_xlabel("time [us]")
+        a.grid(alpha=0.3)
+        a.legend(fontsize=7)
 
 
 def snapshots(out: Path, times: tuple[float, ...] = SNAPSHOT_TIMES) -> list[Path]:

@@ -122,18 +122,7 @@ def table(args: argparse.Namespace) -> None:
         t = 1e6 * h["time"]
         a1.plot(t, 1e3 * h["length"], label=f"warp-sph, {n} particles across r0")
         a2.plot(t, 1e3 * h["foot_radius"], label=f"warp-sph, {n} across r0")
-    for k, r in enumerate(taylor_bar.read_published()):
-        style = {"color": f"0.{2 + k}", "linestyle": ["--", "-.", ":"][k % 3], "linewidth": 1}
-        if r["final_length_mm"] is not None:
-            a1.axhline(r["final_length_mm"], label=str(r["label"]), **style)
-        if r["final_foot_radius_mm"] is not None:
-            a2.axhline(r["final_foot_radius_mm"], label=str(r["label"]), **style)
-    a1.set_ylabel("length of the bar [mm]")
-    a2.set_ylabel("radius of the impact face [mm] (max r + dx/2)")
-    for a in (a1, a2):
-        a.set_xlabel("time [us]")
-        a.grid(alpha=0.3)
-        a.legend(fontsize=7)
+    taylor_bar.finish_axes(a1, a2, "radius of the impact face [mm] (max r + dx/2)")
     fig.tight_layout()
     fig.savefig(args.out / "taylor_study.png", dpi=120)
     plt.close(fig)
