@@ -7,7 +7,8 @@ Each run goes to OUT/n<N> (dx = r0/N, N particles across the radius r0 = 3.2 mm)
 OUT/taylor_study.csv (one row per published value, then one per resolution: final length and foot radius
 [mm], max PEEQ, energies [J] and their fractions of the initial kinetic energy, particles, steps, wall
 time [s], device, status) and OUT/taylor_study.png (length and foot radius against time, with the
-published final values as horizontal lines).
+published final values as horizontal lines, and the energy history: kinetic energy, plastic work and upwind
+dissipation over the initial kinetic energy).
 """
 
 from __future__ import annotations
@@ -41,7 +42,7 @@ def run(args: argparse.Namespace) -> None:
         out = args.out / f"n{n}"
         cmd = [sys.executable, str(ROOT / "scenes" / "taylor_bar.py"), "--device", args.device]
         cmd += ["--dx", f"{dx:.9e}", "--out", str(out), "--frames", str(args.frames), "--quiet"]
-        cmd += ["--face", args.face]
+        cmd += ["--face", args.face, "--reference-interval", str(args.reference_interval)]
         if args.no_snapshots:
             cmd.append("--no-snapshots")
         if args.resume and (out / "checkpoint.npz").is_file():
@@ -117,12 +118,20 @@ def table(args: argparse.Namespace) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.2))
-    for n, h in curves:
-        t = 1e6 * h["time"]
-        a1.plot(t, 1e3 * h["length"], label=f"warp-sph, {n} particles across r0")
-        a2.plot(t, 1e3 * h["foot_radius"], label=f"warp-sph, {n} across r0")
+    fig, (a1, a2, a3) = plt.subplots(1, 3, figsize=(16, 4.2))
+    ke0 = taylor_bar.initial_kinetic_energy()
+    for k, (n, h) in enumerate(curves):
+        t, c = 1e6 * h["time"], f"C{k}"
+        a1.plot(t, 1e3 * h["length"], c, label=f"warp-sph, {n} particles across r0")
+        a2.plot(t, 1e3 * h["foot_radius"], c, label=f"warp-sph, {n} across r0")
+        a3.plot(t, h["kinetic_energy"] / ke0, c + "-", label=f"{n}: kinetic")
+        a3.plot(t, h["plastic_work"] / ke0, c + "--", label=f"{n}: plastic work")
+        a3.plot(t, h["numerical_dissipation"] / ke0, c + ":", label=f"{n}: upwind dissipation")
     taylor_bar.finish_axes(a1, a2, "radius of the impact face [mm] (max r + dx/2)")
+    a3.set_xlabel("time [us]")
+    a3.set_ylabel("energy of the full bar / initial kinetic energy")
+    a3.grid(alpha=0.3)
+    a3.legend(fontsize=6, ncol=2)
     fig.tight_layout()
     fig.savefig(args.out / "taylor_study.png", dpi=120)
     plt.close(fig)
@@ -136,7 +145,14 @@ def main() -> None:
     ap.add_argument("--device", default="cpu")
     ap.add_argument("--radius-counts", type=int, nargs="+", default=[4, 8, 16], help="particles across r0")
     ap.add_argument("--frames", type=int, default=16)
-    ap.add_argument("--face", choices=["wall", "fixed"], default="wall", help="impact-face condition of the scene")
+    ap.add_argument("--face", choices=["ghost", "wall", "fixed"], default="ghost",
+                    help="impact-face condition of the scene (its default: ghost)")  # fmt: skip
+    ap.add_argument(
+        "--reference-interval",
+        type=int,
+        default=0,
+        help="reference interval of the scene (0: total Lagrangian, the default; 1: every step)",
+    )
     ap.add_argument("--no-snapshots", action="store_true", help="pass --no-snapshots to the scene")
     ap.add_argument("--resume", action="store_true", help="continue runs that have a checkpoint")
     ap.add_argument("--out", type=Path, default=Path("results/taylor"))
