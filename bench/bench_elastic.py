@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import argparse
 import csv
-import dataclasses
 import json
 import math
 import sys
@@ -27,16 +26,18 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import warp_sph as ws  # noqa: E402
 
 
-def block_scene(n_target: int, plastic: bool = False, shuffle: bool = False) -> ws.Scene:
+def block_scene(n_target: int, plastic: bool = False, shuffle: bool = False, morton: bool = False) -> ws.Scene:
     """A cube of about n_target particles, dx = 1 mm, copper (elastic, or Table 2 J2 plasticity), random velocity;
     ``shuffle``: the particles in random order instead of the lattice's (neighbours far apart in memory, as after
-    large flow: the gain a reordering by grid cell could give)."""
+    large flow: the gain a reordering by grid cell could give); ``morton``: then sorted along a Z-order curve
+    (``Body.in_spatial_order``)."""
     side = round(n_target ** (1 / 3))
     dx = 1e-3
     body = ws.box((0, 0, 0), (side * dx,) * 3, dx)
     if shuffle:
-        order = np.random.default_rng(1).permutation(body.count)
-        body = dataclasses.replace(body, positions=body.positions[order], volumes=body.volumes[order])
+        body = body.reordered(np.random.default_rng(1).permutation(body.count))
+    if morton:
+        body = body.in_spatial_order()
     rng = np.random.default_rng(0)
     v0 = rng.normal(scale=0.1, size=(body.count, 3))
     mat = ws.Material.copper() if plastic else ws.Material(E=117e9, nu=0.35, rho0=8930.0, name="copper-elastic")
@@ -52,8 +53,9 @@ def bench(
     graph: bool = True,
     shuffle: bool = False,
     skin: float = 0.0,
+    morton: bool = False,
 ) -> dict:
-    scene = block_scene(n_target, plastic, shuffle)
+    scene = block_scene(n_target, plastic, shuffle, morton)
     sim = ws.Simulation(scene, ws.SolverSettings(device=device, graph=graph, verlet_skin=skin))
     sim.run(steps=warmup)
     wp.synchronize_device(device)
@@ -74,7 +76,7 @@ def bench(
         "device": wp.get_device(device).name,
         "material": scene.material.name,
         "graph": graph,
-        "shuffled": shuffle,
+        "order": ("shuffled" if shuffle else "lattice") + ("+morton" if morton else ""),
         "verlet_skin": skin,
         "candidate_builds": sim.candidate_builds,
         "particles": sim.n,
@@ -98,6 +100,7 @@ def main() -> None:
     ap.add_argument("--plastic", action="store_true", help="J2-plastic copper (return map every stage)")
     ap.add_argument("--no-graph", action="store_true", help="launch every kernel from Python (SolverSettings.graph)")
     ap.add_argument("--shuffle", action="store_true", help="particles in random order (no memory locality)")
+    ap.add_argument("--morton", action="store_true", help="then sort the particles along a Z-order curve")
     ap.add_argument("--skin", type=float, default=0.0, help="Verlet skin [dx] (SolverSettings.verlet_skin)")
     ap.add_argument("--csv", type=Path, default=None, help="append the rows to this CSV file")
     args = ap.parse_args()
@@ -113,6 +116,7 @@ def main() -> None:
             graph=not args.no_graph,
             shuffle=args.shuffle,
             skin=args.skin,
+            morton=args.morton,
         )
         print(json.dumps(r), flush=True)
         rows.append(r)
@@ -126,7 +130,7 @@ def main() -> None:
                         "device",
                         "material",
                         "graph",
-                        "shuffled",
+                        "order",
                         "verlet_skin",
                         "particles",
                         "particle_steps_per_s",
@@ -138,7 +142,7 @@ def main() -> None:
                     ]
                 )
             for r in rows:
-                w.writerow([r["device"], r["material"], r["graph"], r["shuffled"], r["verlet_skin"], r["particles"],
+                w.writerow([r["device"], r["material"], r["graph"], r["order"], r["verlet_skin"], r["particles"],
                             f"{r['particle_steps_per_s']:.4g}",
                             f"{r['pair_interactions_per_s']:.4g}", f"{r['mean_neighbours']:.1f}",
                             f"{r['ms_per_step']:.4g}", f"{r['bytes_per_particle_device']:.0f}",

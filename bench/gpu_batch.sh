@@ -175,6 +175,7 @@ Q)  # session 6, issue 7: the benchmark before (session 5's code, carried as .gp
   two base "100000 1000000" $base/bench/bench_elastic.py
   two nograph "100000" bench/bench_elastic.py --no-graph
   two shuffled "1000000" bench/bench_elastic.py --shuffle
+  two morton "1000000" bench/bench_elastic.py --shuffle --morton
   two skin "100000 1000000" bench/bench_elastic.py --skin 0.3
   left=$((${BUDGET:-540} - SECONDS)); [ $left -gt 60 ] && timeout $left python bench/bench_elastic.py --device cuda:0 \
     --plastic --sizes 4000000 --warmup 5 --steps 30 --csv "$OUT/bench_graph.csv" 2>&1 | q | tee -a "$OUT/bench.log"

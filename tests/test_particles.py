@@ -105,3 +105,36 @@ def test_ring_section_fills_the_disc_with_hoop_neighbours(section):
         steps = np.diff(np.concatenate([full, [full[0] + 2 * np.pi]]))
         assert np.allclose(steps, steps[0]), f"ring r = {ring:.2e} m unevenly spaced"
         assert 0.7 * dx < ring * steps[0] < 1.45 * dx or len(t) == 1
+
+
+def test_spatial_order_keeps_neighbours_close_in_memory_and_the_solution_unchanged():
+    body = ws.box((0, 0, 0), (6e-3, 6e-3, 6e-3), 1e-3)
+    perm = np.random.default_rng(3).permutation(body.count)
+    shuffled = body.reordered(perm)
+    ordered = shuffled.in_spatial_order()
+    total = perm[ws.particles.morton_order(shuffled.positions, body.dx)]  # ordered[k] is body[total[k]]
+    np.testing.assert_array_equal(ordered.positions, body.positions[total])
+
+    def mean_step(b: ws.Body) -> float:  # distance between particles adjacent in memory [dx]
+        return float(np.mean(np.linalg.norm(np.diff(b.positions, axis=0), axis=1)) / b.dx)
+
+    assert mean_step(ordered) < 1.6 < 3.0 < mean_step(shuffled)  # Z-order: mostly one-cell steps
+
+    def velocity(x: np.ndarray) -> np.ndarray:  # a function of position, so that it follows the particles
+        return 20.0 * np.stack([np.sin(400 * x[:, 1]), np.cos(300 * x[:, 2]), np.sin(500 * x[:, 0])], axis=1)
+
+    runs = []
+    for b in (body, ordered):
+        sim = ws.Simulation(ws.Scene(b, ws.Material.copper(), initial_velocity=velocity))
+        sim.run(steps=30)
+        runs.append((sim.positions(), sim.state.v_n.numpy(), sim.fields()["peeq"]))
+    (x0, v0, e0), (x1, v1, e1) = runs
+    assert e0.max() > 0.0  # it yields: the return map is part of the comparison
+    # the same solution up to the order of the neighbour sums (round-off)
+    np.testing.assert_allclose(x1, x0[total], rtol=0, atol=1e-12 * 6e-3)
+    np.testing.assert_allclose(v1, v0[total], rtol=0, atol=1e-10 * np.abs(v0).max())
+    np.testing.assert_allclose(e1, e0[total], rtol=0, atol=1e-10 * e0.max())
+    with pytest.raises(ws.InputError, match="permutation"):
+        body.reordered(np.zeros(body.count, dtype=int))
+    with pytest.raises(ws.InputError, match="cell size must be positive"):
+        body.in_spatial_order(cell=0.0)

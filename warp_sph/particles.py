@@ -80,6 +80,44 @@ class Body:
         """Total volume [m^3]."""
         return float(self.volumes.sum())
 
+    def reordered(self, order: np.ndarray) -> Body:
+        """The same particles in the order ``order`` (a permutation of 0..N-1): particle k of the result is
+        particle order[k] of this body."""
+        order = np.asarray(order)
+        if order.shape != (self.count,) or not np.array_equal(np.sort(order), np.arange(self.count)):
+            raise InputError(f"reordered: the order must be a permutation of the {self.count} particle indices.")
+        return Body(self.positions[order], self.volumes[order], self.dx, list(self.symmetry_planes), self.plane_layer)
+
+    def in_spatial_order(self, cell: float | None = None) -> Body:
+        """The particles sorted along a Z-order (Morton) curve of cubic cells of size ``cell`` [m] (default dx),
+        so that particles near each other in space are near each other in memory. The generators of this
+        module already give a lattice order; use this for point sets read from elsewhere (a mesh's nodes, a
+        shuffled or merged set), before building the selections of the scene on the body."""
+        return self.reordered(morton_order(self.positions, self.dx if cell is None else cell))
+
+
+def _spread_bits(v: np.ndarray) -> np.ndarray:
+    """Put the lower 21 bits of each value two zero bits apart (for a 63-bit Morton code)."""
+    v = v.astype(np.uint64) & np.uint64(0x1FFFFF)
+    for shift, mask in ((32, 0x1F00000000FFFF), (16, 0x1F0000FF0000FF), (8, 0x100F00F00F00F00F),
+                        (4, 0x10C30C30C30C30C3), (2, 0x1249249249249249)):  # fmt: skip
+        v = (v | (v << np.uint64(shift))) & np.uint64(mask)
+    return v
+
+
+def morton_order(positions: np.ndarray, cell: float) -> np.ndarray:
+    """Permutation sorting the points [m] by the Morton (Z-order) index of their cubic cell of size ``cell``
+    [m]; ties keep their order. Raises InputError for a cell that is not positive or so small that an axis
+    needs more than 2^21 cells."""
+    x = np.asarray(positions, dtype=np.float64).reshape(-1, 3)
+    if not cell > 0.0:
+        raise InputError(f"morton_order: the cell size must be positive [m], got {cell}.")
+    q = np.floor((x - x.min(axis=0)) / cell)
+    if q.size and q.max() >= 2**21:
+        raise InputError(f"morton_order: cell {cell} m is too small for the extent of the points (2^21 cells/axis).")
+    code = _spread_bits(q[:, 0]) | (_spread_bits(q[:, 1]) << np.uint64(1)) | (_spread_bits(q[:, 2]) << np.uint64(2))
+    return np.argsort(code, kind="stable")
+
 
 def _check_dx(dx: float, extent: float) -> None:
     if not (isinstance(dx, (int, float)) and dx > 0 and math.isfinite(dx)):
