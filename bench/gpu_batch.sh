@@ -197,6 +197,22 @@ R)  # session 7: what the CPU cannot reach, most needed first: the total-Lagrang
   run1 necking_n32_ts10 python scenes/necking_bar.py --device cuda:0 --dx $(python -c "print(6.413e-3/32)") --time-scale 10
   tail -n 2 $d/*.log > "$OUT/tails.txt"
   (cd $d && tar czf "$OUT/runs.tgz" --exclude='checkpoint.npz' --exclude='*.png' *) ;;
+S)  # after session 7 (Taylor done, levers measured): the hub at dx = 0.5 mm to the full stroke (issue 5; ~80 000+
+    # steps at ~9 ms, two or three calls on one warm machine), the necking bar at r0/32 (issue 3), then the Verlet
+    # skin and 4e6 particles of the benchmark (issue 7). Resumable like P: call again with BUDGET = seconds.
+  d=gpu_runs; mkdir -p $d; end=$((SECONDS + ${BUDGET:-540}))
+  left() { echo $((end - SECONDS)); }
+  run1() { local name=$1; shift; [ -f $d/$name/summary.json ] && grep -q '"completed"' $d/$name/summary.json && return
+    local t=$(left); [ $t -lt 30 ] && return; local r=""; [ -f $d/$name/checkpoint.npz ] && r="--resume"
+    timeout $t "$@" --frames 0 --quiet --checkpoint-minutes 1 --out $d/$name $r >> $d/$name.log 2>&1; }
+  run1 hub_dx0.5_ghost python scenes/complex_die_forging.py --device cuda:0 --dx 5e-4 --time-scale 100 --ghost-dies --no-snapshots
+  run1 necking_n32_ts10 python scenes/necking_bar.py --device cuda:0 --dx $(python -c "print(6.413e-3/32)") --time-scale 10
+  if [ ! -f skin.done ] && [ $(left) -gt 90 ]; then
+    timeout $(( $(left) - 10 )) python bench/bench_elastic.py --device cuda:0 --plastic --sizes 100000 1000000 --warmup 10 \
+      --steps 100 --skin 0.3 --csv "$OUT/bench_skin.csv" 2>&1 | q | tee -a "$OUT/bench.log" && touch skin.done
+  fi
+  tail -n 2 $d/*.log > "$OUT/tails.txt"
+  (cd $d && tar czf "$OUT/runs.tgz" --exclude='checkpoint.npz' --exclude='*.png' *) ;;
 H)  # a short call: the Taylor bar x3, then the ghost-die plate (frictionless, dx = 2 mm, time scale 100)
   bash "$0" E
   left=$((175 - SECONDS)); [ $left -gt 20 ] && timeout $left python scenes/plate_forging.py --device cuda:0 --dx 2e-3 \
