@@ -32,8 +32,8 @@ process whose speed could be scaled; change the impact speed with --speed instea
 Writes OUT/history.csv (step,time,length,foot_radius,foot_radius_r0,kinetic_energy,internal_energy,
 plastic_work,total_energy,max_peeq,wall_force,... ; SI units), ParaView frames (OUT/particles.pvd),
 OUT/summary.json (final length, foot radius, max PEEQ, energies), OUT/taylor_history.png against the
-published final values, and PEEQ snapshots OUT/snapshot_peeq_*.png (pyvista, offscreen; --no-snapshots
-to skip).
+published final values, and PEEQ snapshots of the axial section OUT/snapshot_peeq_*.png (pyvista, offscreen;
+--no-snapshots to skip).
 
     python scenes/taylor_bar.py --device cpu --out results/taylor
 """
@@ -246,11 +246,14 @@ def finish_axes(length_ax, radius_ax, radius_label: str) -> None:
         a.legend(fontsize=7)
 
 
-def snapshots(out: Path, times: tuple[float, ...] = SNAPSHOT_TIMES) -> list[Path]:
-    """PEEQ snapshots of the full bar (mirrored in x and y), seen along y, at the frames nearest ``times``."""
+def snapshots(out: Path, times: tuple[float, ...] = SNAPSHOT_TIMES, peeq_max: float | None = None) -> list[Path]:
+    """PEEQ snapshots at the frames nearest ``times``: the axial section of the bar (the particle layer next to
+    the symmetry plane y = 0, mirrored in x) seen along y, without the wall, so that the plastic zone inside the
+    foot shows; one colour range, [0, peeq_max], for all when given."""
     from warp_sph.render import render
 
-    return [render(out, "peeq", time=t, out=out / f"snapshot_peeq_{1e6 * t:.0f}us.png", mirror="xy", view="xz")
+    return [render(out, "peeq", time=t, out=out / f"snapshot_peeq_{1e6 * t:.0f}us.png", mirror="xy", view="xz",
+                   section="y", dies=False, window=(700, 700), clim=None if peeq_max is None else (0.0, peeq_max))
             for t in times]  # fmt: skip
 
 
@@ -290,7 +293,7 @@ def main(argv: list[str] | None = None) -> int:
     plot(hist, out / "taylor_history.png")
     if not args.no_snapshots and args.frames > 0:
         try:
-            snapshots(out)
+            snapshots(out, peeq_max=float(sim.state.e_p.numpy().max()))
         except Exception as exc:  # rendering is optional (no OpenGL context, no pyvista): say so, keep the run
             sys.stderr.write(f"warning: PEEQ snapshots not rendered ({exc!r}); use --no-snapshots to skip them.\n")
     print(

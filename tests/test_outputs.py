@@ -4,9 +4,11 @@ import json
 
 import meshio
 import numpy as np
+import pytest
 
 import warp_sph as ws
 from warp_sph import cli
+from warp_sph.errors import InputError
 from warp_sph.io import read_history
 from warp_sph.render import frame_list, render
 from warp_sph.runner import run_scene
@@ -51,6 +53,11 @@ def test_snapshot_png_is_not_blank(tmp_path, copper):
     img = matplotlib.image.imread(png)
     assert img.shape[0] > 100 and img.shape[1] > 100
     assert img[..., :3].std() > 0.05, "the snapshot is blank"
+    # a section: only the layer next to y = 0 (chosen in the reference configuration), not mirrored in y
+    sec = matplotlib.image.imread(render(tmp_path, "peeq", out=tmp_path / "s.png", mirror="y", section="y"))
+    assert sec[..., :3].std() > 0.05, "the section is blank"
+    with pytest.raises(InputError, match="one axis letter"):
+        render(tmp_path, "peeq", section="xy")
 
 
 def test_cli_errors_exit_2_with_a_message(tmp_path, copper, capsys):

@@ -49,6 +49,8 @@ def main(argv: list[str] | None = None) -> int:
     rd.add_argument("--field", default="peeq", help="pressure, von_mises, peeq, J, displacement, velocity, neighbours")
     rd.add_argument("--time", type=float, default=None, help="process time [s]; the nearest frame (default: last)")
     rd.add_argument("--mirror", default="", help="axes to mirror across, e.g. xy for a quarter model")
+    rd.add_argument("--section", default="", choices=["", "x", "y", "z"],
+                    help="draw only the particle layer next to the plane normal to this axis (the inside)")  # fmt: skip
     rd.add_argument("--view", default="iso", choices=["iso", "xy", "xz", "yz"], help="camera direction")
     rd.add_argument("--cmap", default="viridis", help="matplotlib colour map, e.g. viridis, coolwarm, turbo")
     rd.add_argument("--window", type=int, nargs=2, default=(900, 700), metavar=("W", "H"), help="image size [px]")
@@ -63,7 +65,8 @@ def main(argv: list[str] | None = None) -> int:
 
         try:
             out = render(args.run_dir, args.field, args.time, args.png, args.mirror, cmap=args.cmap,
-                         window=tuple(args.window), view=args.view, dies=not args.no_dies)  # fmt: skip
+                         window=tuple(args.window), view=args.view, dies=not args.no_dies,
+                         section=args.section)  # fmt: skip
         except InputError as exc:
             sys.stderr.write(f"error: {exc}\n")
             return 2

@@ -40,6 +40,8 @@ def render(
     window: tuple[int, int] = (900, 700),
     view: str = "iso",
     dies: bool = True,
+    section: str = "",
+    clim: tuple[float, float] | None = None,
 ) -> Path:
     """Render the frame nearest to ``time`` [s] (default: the last) coloured by ``field`` to a PNG.
 
@@ -53,11 +55,18 @@ def render(
         window: Image size in pixels.
         view: ``"iso"``, ``"xy"``, ``"xz"`` or ``"yz"``.
         dies: Draw the dies of the run (``die_*.pvd``) semi-transparent.
+        section: An axis letter: draw only the particle layer next to the plane through the origin normal to
+            it (a symmetry plane of the model), i.e. the particles that started within 0.75 spacings of it,
+            so that the inside of the part is seen (e.g. ``section="y", mirror="x", view="xz"``: the axial section of a
+            quarter bar). The axis is then not mirrored.
+        clim: Colour range in the field's display unit (default: the frame's range); fix it to compare frames.
     """
     if field not in FIELDS:
         raise InputError(f"unknown field '{field}': choose one of {', '.join(FIELDS)}.")
     if any(c not in "xyz" for c in mirror):
         raise InputError(f"--mirror '{mirror}' may only contain the letters x, y, z.")
+    if section not in ("", "x", "y", "z"):
+        raise InputError(f"--section '{section}' must be one axis letter, x, y or z.")
     frames = frame_list(run_dir)
     if not frames:
         raise InputError(f"'{run_dir}' has no frames yet.")
@@ -73,16 +82,22 @@ def render(
         values = np.linalg.norm(values, axis=1)
     pts = np.asarray(mesh.points, dtype=float)
     vals = values * scale
-    for axis in mirror:
+    spacing = _typical_spacing(pts)
+    if section:  # the layer is chosen in the reference configuration (x - u), where it is flat
+        ref_pts = (
+            pts - np.asarray(mesh.point_data["displacement_m"], dtype=float)
+            if "displacement_m" in mesh.point_data
+            else pts
+        )
+        keep = np.abs(ref_pts[:, "xyz".index(section)]) <= 0.75 * _typical_spacing(ref_pts)
+        if not keep.any():
+            raise InputError(f"no particle lies within 0.75 spacings of the plane {section} = 0: choose another axis.")
+        pts, vals = pts[keep], vals[keep]
+    for axis in mirror.replace(section, "") if section else mirror:
         i = "xyz".index(axis)
         ref = pts.copy()
         ref[:, i] *= -1
         pts, vals = np.vstack([pts, ref]), np.concatenate([vals, vals])
-    # typical spacing: median nearest distance of a sample (sets the sphere size)
-    sample = pts[:: max(1, len(pts) // 300)]
-    d = np.linalg.norm(sample[:, None, :] - pts[None, :, :], axis=2)
-    d[d == 0] = np.inf
-    spacing = float(np.median(d.min(axis=1)))
     cloud = pv.PolyData(pts)
     cloud[title] = vals
 
@@ -92,7 +107,7 @@ def render(
     bar = {"title": title, "color": "black", "vertical": True, "position_x": 0.8, "fmt": "%.3g",
            "title_font_size": 14, "label_font_size": 12}  # fmt: skip
     plotter.add_mesh(
-        cloud, scalars=title, cmap=cmap, render_points_as_spheres=True, point_size=size, scalar_bar_args=bar
+        cloud, scalars=title, cmap=cmap, render_points_as_spheres=True, point_size=size, scalar_bar_args=bar, clim=clim
     )
     if dies:
         for die_pvd in sorted(Path(run_dir).glob("die_*.pvd")):  # the dies, semi-transparent
@@ -107,3 +122,11 @@ def render(
     plotter.close()
 
     return out
+
+
+def _typical_spacing(pts: np.ndarray) -> float:
+    """Median nearest-neighbour distance of a sample of the points [m] (sets the sphere size)."""
+    sample = pts[:: max(1, len(pts) // 300)]
+    d = np.linalg.norm(sample[:, None, :] - pts[None, :, :], axis=2)
+    d[d == 0] = np.inf
+    return float(np.median(d.min(axis=1)))
