@@ -93,7 +93,7 @@ def render(
         if not keep.any():
             raise InputError(f"no particle lies within 0.75 spacings of the plane {section} = 0: choose another axis.")
         pts, vals = pts[keep], vals[keep]
-    for axis in mirror.replace(section, ""):  # a section axis is not mirrored ("".replace("", "") == "")
+    for axis in mirror.replace(section, ""):  # the section's own axis is not mirrored
         i = "xyz".index(axis)
         ref = pts.copy()
         ref[:, i] *= -1
