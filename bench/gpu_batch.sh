@@ -12,6 +12,13 @@ q() { grep -v "^Module\|^Warp\|^   " ; }
 # the device returns only a few files per call: pack every run folder (no checkpoints, no PNGs) into one archive
 pack() { (cd "$OUT" && ls -d */ >/dev/null 2>&1 && tar czf runs.tgz.part --exclude='*.png' --exclude='checkpoint.npz' \
   --exclude='runs.tgz*' */ && mv runs.tgz.part runs.tgz); }
+# batches P, R, S: runs kept in gpu_runs/ (resumed from their checkpoints on a warm machine), BUDGET seconds a call;
+# run1 NAME CMD... skips a completed run and gives the rest of the budget to the next one
+resumable() { d=gpu_runs; mkdir -p $d; end=$((SECONDS + ${BUDGET:-540})); }
+left() { echo $((end - SECONDS)); }
+run1() { local name=$1; shift; [ -f $d/$name/summary.json ] && grep -q '"completed"' $d/$name/summary.json && return
+  local t=$(left); [ $t -lt 30 ] && return; local r=""; [ -f $d/$name/checkpoint.npz ] && r="--resume"
+  timeout $t "$@" --frames 0 --quiet --checkpoint-minutes 1 --out $d/$name $r >> $d/$name.log 2>&1; }
 case "$1" in
 A)  # ceilings, elasto-plastic block benchmark, necking resolution study
   timeout 60 python bench/ceilings.py --device cuda:0 2>&1 | tee "$OUT/ceilings.json"
@@ -148,11 +155,7 @@ O)  # session 5: independent runs side by side on the one GPU (each process is l
 P)  # session 6: one process at a time (processes side by side only time-slice the GPU: batch O ran each ~10x slower).
     # Call with BUDGET = seconds this call may use (500 on the call that also installs: the 600 s limit counts the
     # install); the runs resume from gpu_runs/ on a warm machine, and each call packs what it has before it returns.
-  d=gpu_runs; mkdir -p $d; end=$((SECONDS + ${BUDGET:-540}))
-  left() { echo $((end - SECONDS)); }
-  run1() { local name=$1; shift; [ -f $d/$name/summary.json ] && grep -q '"completed"' $d/$name/summary.json && return
-    local t=$(left); [ $t -lt 30 ] && return; local r=""; [ -f $d/$name/checkpoint.npz ] && r="--resume"
-    timeout $t "$@" --frames 0 --quiet --checkpoint-minutes 1 --out $d/$name $r >> $d/$name.log 2>&1; }
+  resumable
   for n in 8 12 16; do run1 taylor_ghost_tl_n$n python scenes/taylor_bar.py --device cuda:0 \
     --dx $(python -c "print(3.2e-3/$n)") --face ghost --reference-interval 0 --no-snapshots; done
   run1 hub_dx1.0_ghost python scenes/complex_die_forging.py --device cuda:0 --dx 1e-3 --time-scale 100 --ghost-dies
@@ -184,11 +187,7 @@ Q)  # session 6, issue 7: the benchmark before (session 5's code, carried as .gp
 R)  # session 7: what the CPU cannot reach, most needed first: the total-Lagrangian Taylor bar at N = 16 and 12
     # (issue 9), the benchmark of Q once (issue 7), the hub at dx = 0.5 mm (issue 5), the necking bar at r0/32
     # (issue 3); resumable like P (call again on a warm machine with BUDGET = seconds)
-  d=gpu_runs; mkdir -p $d; end=$((SECONDS + ${BUDGET:-540}))
-  left() { echo $((end - SECONDS)); }
-  run1() { local name=$1; shift; [ -f $d/$name/summary.json ] && grep -q '"completed"' $d/$name/summary.json && return
-    local t=$(left); [ $t -lt 30 ] && return; local r=""; [ -f $d/$name/checkpoint.npz ] && r="--resume"
-    timeout $t "$@" --frames 0 --quiet --checkpoint-minutes 1 --out $d/$name $r >> $d/$name.log 2>&1; }
+  resumable
   for n in 16 12; do run1 taylor_ghost_tl_n$n python scenes/taylor_bar.py --device cuda:0 \
     --dx $(python -c "print(3.2e-3/$n)") --face ghost --reference-interval 0 --no-snapshots; done
   tail -n 2 $d/*.log > "$OUT/tails.txt"; (cd $d && tar czf "$OUT/runs.tgz" --exclude='checkpoint.npz' --exclude='*.png' *)
@@ -200,11 +199,7 @@ R)  # session 7: what the CPU cannot reach, most needed first: the total-Lagrang
 S)  # after session 7 (Taylor done, levers measured): the hub at dx = 0.5 mm to the full stroke (issue 5; ~80 000+
     # steps at ~9 ms, two or three calls on one warm machine), the necking bar at r0/32 (issue 3), then the Verlet
     # skin and 4e6 particles of the benchmark (issue 7). Resumable like P: call again with BUDGET = seconds.
-  d=gpu_runs; mkdir -p $d; end=$((SECONDS + ${BUDGET:-540}))
-  left() { echo $((end - SECONDS)); }
-  run1() { local name=$1; shift; [ -f $d/$name/summary.json ] && grep -q '"completed"' $d/$name/summary.json && return
-    local t=$(left); [ $t -lt 30 ] && return; local r=""; [ -f $d/$name/checkpoint.npz ] && r="--resume"
-    timeout $t "$@" --frames 0 --quiet --checkpoint-minutes 1 --out $d/$name $r >> $d/$name.log 2>&1; }
+  resumable
   run1 hub_dx0.5_ghost python scenes/complex_die_forging.py --device cuda:0 --dx 5e-4 --time-scale 100 --ghost-dies --no-snapshots
   run1 necking_n32_ts10 python scenes/necking_bar.py --device cuda:0 --dx $(python -c "print(6.413e-3/32)") --time-scale 10
   if [ ! -f skin.done ] && [ $(left) -gt 90 ]; then
