@@ -200,11 +200,15 @@ S)  # after session 7 (Taylor done, levers measured): the hub at dx = 0.5 mm to 
     # steps at ~9 ms, two or three calls on one warm machine), the necking bar at r0/32 (issue 3), then the Verlet
     # skin and 4e6 particles of the benchmark (issue 7). Resumable like P: call again with BUDGET = seconds.
   resumable
+  if [ ! -f $d/hubprof.done ]; then  # session 8: where the hub's step spends its time (phases, host profile)
+    timeout 150 python bench/bench_scene.py complex_die_forging --device cuda:0 --dx 5e-4 --time-scale 100 --ghost-dies \
+      --cprofile --json "$OUT/bench_hub_dx0.5.json" > "$OUT/bench_hub.log" 2>&1; touch $d/hubprof.done
+  fi
   run1 hub_dx0.5_ghost python scenes/complex_die_forging.py --device cuda:0 --dx 5e-4 --time-scale 100 --ghost-dies --no-snapshots
   run1 necking_n32_ts10 python scenes/necking_bar.py --device cuda:0 --dx $(python -c "print(6.413e-3/32)") --time-scale 10
-  if [ ! -f skin.done ] && [ $(left) -gt 90 ]; then
+  if [ ! -f $d/skin.done ] && [ $(left) -gt 90 ]; then
     timeout $(( $(left) - 10 )) python bench/bench_elastic.py --device cuda:0 --plastic --sizes 100000 1000000 --warmup 10 \
-      --steps 100 --skin 0.3 --csv "$OUT/bench_skin.csv" 2>&1 | q | tee -a "$OUT/bench.log" && touch skin.done
+      --steps 100 --skin 0.3 --csv "$OUT/bench_skin.csv" 2>&1 | q | tee -a "$OUT/bench.log" && touch $d/skin.done
   fi
   tail -n 2 $d/*.log > "$OUT/tails.txt"
   (cd $d && tar czf "$OUT/runs.tgz" --exclude='checkpoint.npz' --exclude='*.png' *) ;;

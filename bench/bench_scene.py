@@ -1,0 +1,97 @@
+"""Benchmark a scene script's step: ms per step, the per-phase breakdown and where the host spends its time.
+
+Usage:
+    python bench/bench_scene.py complex_die_forging --device cuda:0 --dx 5e-4 --time-scale 100 --ghost-dies
+    python bench/bench_scene.py plate_forging --device cpu --dx 4e-3 --steps 20 --json OUT/bench_plate.json
+
+The first argument names a script in scenes/ with a ``build(args)`` function; every other argument goes to
+that script's parser (its defaults otherwise). The scene is built, ``--warmup`` steps run untimed (kernel
+compilation, first neighbour build), then ``--steps`` timed steps, then as many steps again with each phase
+synchronised and timed (``Simulation.profile``, not part of the ms/step figure), and, with ``--cprofile``, as
+many again under Python's profiler (host time per function: launches, host-device copies, synchronisations).
+"""
+
+from __future__ import annotations
+
+import argparse
+import cProfile
+import importlib
+import io
+import json
+import pstats
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import warp as wp
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "scenes"))
+
+
+def bench_scene(module: str, scene_args: list[str], warmup: int, steps: int, host_profile: bool) -> dict:
+    """Build ``scenes/<module>.py`` with ``scene_args`` and time its steps; returns the measurements."""
+    scene = importlib.import_module(module)
+    args = scene.parser().parse_args(scene_args)
+    sim = scene.build(args)[0]
+    dev = sim.device
+    sim.run(steps=warmup)
+    wp.synchronize_device(dev)
+    t0 = time.perf_counter()
+    sim.run(steps=steps)
+    wp.synchronize_device(dev)
+    wall = (time.perf_counter() - t0) / steps
+    sim.profile = {}
+    sim.run(steps=steps)
+    phases = {k: round(1e3 * v / steps, 4) for k, v in sorted(sim.profile.items(), key=lambda kv: -kv[1])}
+    sim.profile = None
+    out = {
+        "scene": module,
+        "args": " ".join(scene_args),
+        "device": wp.get_device(dev).name,
+        "particles": sim.n,
+        "ms_per_step": 1e3 * wall,
+        "particle_steps_per_s": sim.n / wall,
+        "mean_neighbours": float(np.mean(sim.count.numpy())),
+        "dt_s": sim.info.dt,
+        "phases_ms_per_step": phases,
+    }
+    if host_profile:
+        prof = cProfile.Profile()
+        prof.enable()
+        sim.run(steps=steps)
+        wp.synchronize_device(dev)
+        prof.disable()
+        buf = io.StringIO()
+        pstats.Stats(prof, stream=buf).sort_stats("tottime").print_stats(25)
+        out["host_profile_top25"] = buf.getvalue()
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("scene", help="a script in scenes/ (without .py), e.g. complex_die_forging")
+    ap.add_argument("--warmup", type=int, default=10, help="untimed steps first (compilation, caches)")
+    ap.add_argument("--steps", type=int, default=40, help="timed steps (and as many for each profile)")
+    ap.add_argument("--cprofile", action="store_true", help="also profile the host side of the steps")
+    ap.add_argument("--json", type=Path, default=None, help="write the measurements to this JSON file")
+    args, scene_args = ap.parse_known_args(argv)
+    if args.warmup < 1 or args.steps < 1:
+        ap.error("--warmup and --steps must be >= 1")
+    if not (ROOT / "scenes" / f"{args.scene}.py").is_file():
+        ap.error(f"no scene script scenes/{args.scene}.py")
+    wp.config.quiet = True
+    if "--out" not in scene_args:
+        scene_args += ["--out", "/tmp/bench_scene_out"]
+    r = bench_scene(args.scene, scene_args, args.warmup, args.steps, args.cprofile)
+    text = json.dumps(r, indent=1)
+    print(text.replace("\\n", "\n"))
+    if args.json:
+        args.json.write_text(text)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
