@@ -202,7 +202,9 @@ S)  # after session 7 (Taylor done, levers measured): the hub at dx = 0.5 mm to 
   resumable
   if [ ! -f $d/hubprof.done ]; then  # session 8: where the hub's step spends its time (phases, host profile)
     timeout 150 python bench/bench_scene.py complex_die_forging --device cuda:0 --dx 5e-4 --time-scale 100 --ghost-dies \
-      --cprofile --json "$OUT/bench_hub_dx0.5.json" > "$OUT/bench_hub.log" 2>&1; touch $d/hubprof.done
+      --cprofile --json "$OUT/bench_hub_dx0.5.json" > "$OUT/bench_hub.log" 2>&1
+    timeout 100 python bench/bench_scene.py plate_forging --device cuda:0 --dx 1e-3 --time-scale 100 --cprofile \
+      --json "$OUT/bench_plate_dx1.json" >> "$OUT/bench_hub.log" 2>&1; touch $d/hubprof.done
   fi
   run1 hub_dx0.5_ghost python scenes/complex_die_forging.py --device cuda:0 --dx 5e-4 --time-scale 100 --ghost-dies --no-snapshots
   run1 necking_n32_ts10 python scenes/necking_bar.py --device cuda:0 --dx $(python -c "print(6.413e-3/32)") --time-scale 10
