@@ -214,6 +214,24 @@ S)  # after session 7 (Taylor done, levers measured): the hub at dx = 0.5 mm to 
   fi
   tail -n 2 $d/*.log > "$OUT/tails.txt"
   (cd $d && tar czf "$OUT/runs.tgz" --exclude='checkpoint.npz' --exclude='*.png' *) ;;
+T)  # session 8: the hub's step profiled, then the hub at dx = 1 and 0.5 mm with the P-30 floor at 0.5 dx (dt never
+    # below 0.3 (dx/2) / c_p: at most ~31 000 / ~61 000 steps for the stroke; the dx = 1 mm run against the CPU run
+    # without the floor measures what the floor changes), then the plate at dx = 1 mm through its stroke (issue 7's
+    # goal: under 10 minutes). Resumable like P: call again with BUDGET = seconds.
+  resumable
+  if [ ! -f $d/hubprof.done ]; then
+    timeout 150 python bench/bench_scene.py complex_die_forging --device cuda:0 --dx 5e-4 --time-scale 100 --ghost-dies \
+      --cprofile --json "$OUT/bench_hub_dx0.5.json" > "$OUT/bench_hub.log" 2>&1
+    timeout 100 python bench/bench_scene.py plate_forging --device cuda:0 --dx 1e-3 --time-scale 100 --cprofile \
+      --json "$OUT/bench_plate_dx1.json" >> "$OUT/bench_hub.log" 2>&1; touch $d/hubprof.done
+  fi
+  for dx in 1e-3 5e-4; do
+    run1 hub_dx${dx}_floor0.5 python scenes/complex_die_forging.py --device cuda:0 --dx $dx --time-scale 100 --ghost-dies \
+      --cfl-floor 0.5 --no-snapshots
+  done
+  run1 plate_dx1_mu0.1 python scenes/plate_forging.py --device cuda:0 --dx 1e-3 --time-scale 100 --mu 0.1
+  tail -n 2 $d/*.log > "$OUT/tails.txt"
+  (cd $d && tar czf "$OUT/runs.tgz" --exclude='checkpoint.npz' --exclude='*.png' *) ;;
 H)  # a short call: the Taylor bar x3, then the ghost-die plate (frictionless, dx = 2 mm, time scale 100)
   bash "$0" E
   left=$((175 - SECONDS)); [ $left -gt 20 ] && timeout $left python scenes/plate_forging.py --device cuda:0 --dx 2e-3 \
