@@ -386,3 +386,62 @@ def die_tangent_planes(
         planes.die_slot[a] = slot
         planes.die_point[a] = x[a] - phi * n
         planes.die_normal[a] = n
+
+
+FLAT_TOL = wp.constant(wp.float64(1.0e-4))  # off-plane distance, as a fraction of the radius, still "in the plane"
+
+
+@wp.func
+def flat_radius(
+    die: MeshDie, c: wp.vec3d, n: wp.vec3d, cap: wp.float64, tol: wp.float64, useful: wp.float64
+) -> wp.float64:
+    """Radius [m] of the half ball behind the die surface point c (plane through c, normal n into the workpiece)
+    that no triangle of the die enters but those in that plane (within ``tol`` [m]): the distance from c to the
+    nearest other triangle reaching behind the plane, at most ``cap`` [m]. Every point of that half ball lies
+    inside the die solid (a closed mesh): triangles in front of the plane (the walls of a concave die corner,
+    the far side of a cavity) do not bound it. 0 once it is found to be less than ``useful`` [m]."""
+    cl = c - die.offset
+    pad = wp.float64(1.0e-6) * cap + wp.float64(1.0e-9)  # the float32 box holds the float64 half ball
+    lo = wp.vec3d()
+    hi = wp.vec3d()
+    for i in range(3):  # the box of the half ball {|u| <= cap, u . n <= 0}
+        rim = cap * wp.sqrt(wp.max(wp.float64(1.0) - n[i] * n[i], wp.float64(0.0)))
+        lo[i] = cl[i] - wp.where(n[i] < wp.float64(0.0), rim, cap) - pad
+        hi[i] = cl[i] + wp.where(n[i] > wp.float64(0.0), rim, cap) + pad
+    query = wp.mesh_query_aabb(die.mesh, wp.vec3(lo), wp.vec3(hi))
+    rho = cap
+    face = int(0)
+    while wp.mesh_query_aabb_next(query, face):
+        t = 3 * face
+        p0 = die.points[die.triangles[t]]
+        p1 = die.points[die.triangles[t + 1]]
+        p2 = die.points[die.triangles[t + 2]]
+        d0 = wp.dot(p0 - cl, n)
+        d1 = wp.dot(p1 - cl, n)
+        d2 = wp.dot(p2 - cl, n)
+        if wp.min(d0, wp.min(d1, d2)) < -tol:  # reaches behind the plane: bounds the half ball
+            rho = wp.min(rho, wp.length(cl - closest_point_on_triangle(cl, p0, p1, p2)))
+            if rho < useful:
+                return wp.float64(0.0)  # too small a half ball to spare a query: none
+    return rho
+
+
+@wp.kernel
+def die_flat_radius(die0: MeshDie, die1: MeshDie, radius: wp.float64, X: wp.array(dtype=wp.vec3d),
+                    planes: MirrorPlanes):  # fmt: skip
+    """planes.die_flat[a]: :func:`flat_radius` of the tangent plane of each particle that has one (0 for the
+    others), up to the farthest an image of a neighbour can be from c_a, radius + |X_a - c_a| [m] (``radius``
+    the support); ``die0``, ``die1`` the ghost mesh dies of slots 0 and 1 at t_n (die1 = die0 when there is one)."""
+    a = wp.tid()
+    slot = planes.die_slot[a]
+    rho = wp.float64(0.0)
+    if slot >= 0:
+        c = planes.die_point[a]
+        cap = radius + wp.length(X[a] - c)
+        tol = FLAT_TOL * radius
+        useful = wp.float64(0.25) * radius  # the nearest images lie about dx/2 behind the plane
+        if slot == 0:
+            rho = flat_radius(die0, c, planes.die_normal[a], cap, tol, useful)
+        else:
+            rho = flat_radius(die1, c, planes.die_normal[a], cap, tol, useful)
+    planes.die_flat[a] = rho

@@ -48,6 +48,7 @@ class MirrorPlanes:
     die_slot: wp.array(dtype=wp.int32)  # per particle: the ghost mesh die (0 or 1) whose plane it has, -1 none
     die_point: wp.array(dtype=wp.vec3d)  # per particle: nearest point c of that die at t_n [m]
     die_normal: wp.array(dtype=wp.vec3d)  # per particle: the die's unit normal there, into the workpiece
+    die_flat: wp.array(dtype=wp.float64)  # per particle: radius [m] about die_point where the die is that plane
     mesh_velocity_0: wp.vec3d  # velocity of ghost mesh die 0 [m/s] (by value: set per stage, no copy)
     mesh_velocity_1: wp.vec3d  # velocity of ghost mesh die 1 [m/s]
 

@@ -12,7 +12,7 @@ it stay in bounds) and reports its true count in ``max_count``, so the caller se
 
 import warp as wp
 
-from kernels.contact import MeshDie, die_distance
+from kernels.contact import FLAT_TOL, MeshDie, die_distance
 from kernels.mirror import (
     DIE_IMAGE_FLAG,
     MirrorPlanes,
@@ -155,6 +155,8 @@ def append_die_images(
     q0 = reflect_across(xa, ca, na)
     n = count[a]
     tiny = wp.float64(1.0e-9) * radius
+    flat = planes.die_flat[a]  # within this distance of c_a the die is the plane: images behind it are inside
+    shallow = wp.float64(2.0) * FLAT_TOL * radius  # twice the flatness tolerance of die_flat_radius
     for code in range(64):
         if image_code_valid(code, planes):
             r = code & 7
@@ -170,11 +172,15 @@ def append_die_images(
                 b = int(0)
                 while wp.hash_grid_query_next(query, b):
                     y = reflect_point(s, X[b], c)
-                    if wp.dot(y - ca, na) > wp.float64(0.0):
+                    depth = wp.dot(y - ca, na)
+                    if depth > wp.float64(0.0):
                         img = reflect_across(y, ca, na)
                         d = wp.length(img - xa)
                         if d < radius and d > tiny:
-                            if inside_die(slot, img, die0, die1):
+                            inside = depth > shallow and wp.length(img - ca) < flat
+                            if not inside:
+                                inside = inside_die(slot, img, die0, die1)  # the mesh query
+                            if inside:
                                 if n < capacity:
                                     neighbours[a, n] = pack_neighbour(b | DIE_IMAGE_FLAG, code)
                                 n += 1

@@ -1,5 +1,8 @@
 """Mesh dies by mirror ghosts (MeshDie(ghosts=True)): images across each particle's die tangent plane."""
 
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -107,3 +110,80 @@ def test_ghost_mesh_dies_are_checked(copper):
         ws.Simulation(ws.Scene(body, copper, dies=mixed))
     with pytest.raises(ws.InputError, match="reference_interval"):
         ws.Simulation(ws.Scene(body, copper, dies=dies[:1]), ws.SolverSettings(reference_interval=0))
+
+
+# ---- the half ball behind a tangent plane in which an image needs no mesh query (kernels/contact.py) ----------
+def _flat_radii(die: MeshDie, c: np.ndarray, n, radius: float, phi: float) -> np.ndarray:
+    """die_flat of particles at distance phi [m] in front of the die surface points c [m] (normal n)."""
+    import warp as wp
+
+    from kernels import contact, mirror
+
+    c = np.atleast_2d(np.asarray(c, float))
+    normals = np.broadcast_to(np.asarray(n, float), c.shape)
+    md = contact.MeshDie()
+    md.points = wp.array(die.points, dtype=wp.vec3d)
+    md.triangles = wp.array(die.triangles.reshape(-1).astype(np.int32), dtype=wp.int32)
+    keep = wp.array(die.points.astype(np.float32), dtype=wp.vec3)
+    mesh = wp.Mesh(points=keep, indices=md.triangles)
+    md.mesh, md.offset, md.reach = mesh.id, wp.vec3d(0.0, 0.0, 0.0), 1.0
+    mp = mirror.MirrorPlanes()
+    mp.die_slot = wp.zeros(len(c), dtype=wp.int32)
+    mp.die_point, mp.die_normal = wp.array(c, dtype=wp.vec3d), wp.array(normals, dtype=wp.vec3d)
+    mp.die_flat = wp.zeros(len(c), dtype=wp.float64)
+    X = wp.array(c + phi * normals, dtype=wp.vec3d)
+    wp.launch(contact.die_flat_radius, dim=len(c), inputs=[md, md, radius, X, mp])
+    return mp.die_flat.numpy()
+
+
+def test_the_flat_radius_is_the_distance_to_the_die_surface_behind_the_plane():
+    """On the top face of a box die the half ball reaches to the nearest edge (the side faces go behind the face's
+    plane) or the back face, at most support + phi; on the hub's bottom web it is not bounded by the walls that
+    rise in front of the web (concave die corners) but by the chamfer at the boss hole's rim (a convex edge, at
+    r = 13 mm on the web face z = -1.25 mm), and it is 0 where it would spare no query (under support / 4)."""
+    box = MeshDie("box", box_mesh((-0.05, -0.05, -0.02), (0.05, 0.05, 0.0)))
+    rho = _flat_radii(box, [[0.03, 0, 0], [0.0, 0, 0], [0.045, 0, 0], [0.0, 0.0, 0.0]], (0, 0, 1), 0.02, 0.005)
+    np.testing.assert_allclose(rho[:3], [0.02, 0.02, 0.005], rtol=1e-12)  # edge, back face (0.02 < cap), edge
+    rho = _flat_radii(box, [[0.0, 0.0, 0.0]], (0, 0, 1), 0.01, 0.002)
+    assert rho[0] == pytest.approx(0.012, rel=1e-12)  # the cap, radius + phi
+    hub = MeshDie("bottom", str(Path(__file__).resolve().parents[1] / "scenes" / "dies" / "hub_bottom.stl"))
+    r = np.array([38e-3, 30e-3, 14e-3, 13.5e-3])
+    c = np.c_[r * np.cos(0.3), r * np.sin(0.3), np.full(len(r), -1.25e-3)]
+    rho = _flat_radii(hub, c, (0, 0, 1), 2.6e-3, 0.5e-3)
+    assert rho[0] == pytest.approx(3.1e-3, rel=1e-12)  # 2 mm from the web-edge wall in front: the cap
+    assert rho[1] == pytest.approx(3.1e-3, rel=1e-12)
+    assert 0.95e-3 < rho[2] < 1.05e-3  # 1 mm from the chamfer's upper edge (6 deg draft: a little more)
+    assert rho[3] == 0.0  # 0.5 mm < support / 4
+
+
+def test_the_flat_radius_shortcut_finds_the_same_die_images(monkeypatch, tmp_path):
+    """The hub at dx = 2 mm on its bottom die: the neighbour lists with the half-ball shortcut are those of a mesh
+    query for every image (die_flat forced to 0), entry by entry."""
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scenes"))
+    import complex_die_forging as cd
+
+    from kernels import contact
+
+    args = cd.parser().parse_args(["--dx", "2e-3", "--ghost-dies", "--end-time", "1e-4", "--out", str(tmp_path)])
+    sim = cd.build(args)[0]
+    n = sim.count.numpy()
+    lists = sim.neighbours.numpy()
+    assert int(np.sum(sim.mirror_planes.die_flat.numpy() > 0)) > 100  # the shortcut is taken
+    monkeypatch.setattr(contact, "die_flat_radius", _no_flat_radius)
+    sim.update_neighbours()
+    assert np.array_equal(sim.count.numpy(), n)
+    assert np.array_equal(sim.neighbours.numpy(), lists)
+    assert not np.any(sim.mirror_planes.die_flat.numpy())
+
+
+import warp as _wp  # noqa: E402
+
+from kernels.contact import MeshDie as _KMeshDie  # noqa: E402
+from kernels.mirror import MirrorPlanes as _MirrorPlanes  # noqa: E402
+
+
+@_wp.kernel
+def _no_flat_radius(
+    die0: _KMeshDie, die1: _KMeshDie, radius: _wp.float64, X: _wp.array(dtype=_wp.vec3d), planes: _MirrorPlanes
+):
+    planes.die_flat[_wp.tid()] = _wp.float64(0.0)

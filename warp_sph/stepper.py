@@ -343,6 +343,7 @@ class Simulation:
         mp.die_slot = wp.full(size, -1, dtype=wp.int32, device=d)
         mp.die_point = wp.zeros(size, dtype=wp.vec3d, device=d)
         mp.die_normal = wp.zeros(size, dtype=wp.vec3d, device=d)
+        mp.die_flat = wp.zeros(size, dtype=wp.float64, device=d)
         mp.mesh_velocity_0 = wp.vec3d(0.0, 0.0, 0.0)
         mp.mesh_velocity_1 = wp.vec3d(0.0, 0.0, 0.0)
         self._die_distance = wp.zeros(size, dtype=wp.float64, device=d)
@@ -365,6 +366,9 @@ class Simulation:
                 inputs=[dd, slot, self.support, s.X, self._die_distance, mp],
                 device=self.device,
             )
+        dies = [self._die_structs[self._ghost_mesh[slot]] for slot in (0, min(1, len(self._ghost_mesh) - 1))]
+        # the half ball behind each tangent plane in which an image needs no mesh query (append_die_images)
+        wp.launch(contact.die_flat_radius, dim=self.n, inputs=[*dies, self.support, s.X, mp], device=self.device)
 
     def _set_ghost_mesh_velocities(self, t: float) -> None:
         """Velocities of the ghost mesh dies at time t [s] (the images' velocity reflection)."""
