@@ -900,6 +900,8 @@ class Simulation:
                 gap *= 0.5  # (where a particle's images are across another die's plane: corners, flash gaps)
             if isinstance(die, MeshDie):
                 dd.offset = wp.vec3d(*die_points[k])
+                reach = dd.reach  # the contact needs phi < gap only: a query that looks no farther is cheaper
+                dd.reach = 1.01 * gap
             else:
                 dd.point = wp.vec3d(*die_points[k])
             dd.velocity = wp.vec3d(*die.velocity_at(t))
@@ -926,6 +928,8 @@ class Simulation:
                 outputs=[s.v, s.x, self.die_force[k], s.die_work, s.contact_dissipation],
                 device=self.device,
             )
+            if isinstance(die, MeshDie):
+                dd.reach = reach
 
     def _friction_arrays(self, k: int, side: str) -> contact.FrictionArrays:
         """The arrays of die k's ghost friction (built once: the state is updated in place, never reallocated)."""
