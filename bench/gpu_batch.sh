@@ -225,7 +225,7 @@ T)  # session 8: the hub's step profiled, then the hub at dx = 1 and 0.5 mm with
     timeout 100 python bench/bench_scene.py plate_forging --device cuda:0 --dx 1e-3 --time-scale 100 --cprofile \
       --json "$OUT/bench_plate_dx1.json" >> "$OUT/bench_hub.log" 2>&1; touch $d/hubprof.done
   fi
-  for dx in 1e-3 5e-4; do
+  for dx in 5e-4 1e-3; do
     run1 hub_dx${dx}_floor0.5 python scenes/complex_die_forging.py --device cuda:0 --dx $dx --time-scale 100 --ghost-dies \
       --cfl-floor 0.5 --no-snapshots
   done
