@@ -232,6 +232,19 @@ T)  # session 8: the hub's step profiled, then the hub at dx = 1 and 0.5 mm with
   run1 plate_dx1_mu0.1 python scenes/plate_forging.py --device cuda:0 --dx 1e-3 --time-scale 100 --mu 0.1
   tail -n 2 $d/*.log > "$OUT/tails.txt"
   (cd $d && tar czf "$OUT/runs.tgz" --exclude='checkpoint.npz' --exclude='*.png' *) ;;
+U)  # session 8, a short call: the die scenes' step profiled (hub dx 0.5 mm, plate dx 1 mm), the Verlet skin on the
+    # benchmark block, then the plate at dx = 1 mm for what is left (ms/step over its first part of the stroke)
+  timeout 150 python bench/bench_scene.py complex_die_forging --device cuda:0 --dx 5e-4 --time-scale 100 --ghost-dies \
+    --cprofile --json "$OUT/bench_hub_dx0.5.json" > "$OUT/bench_hub.log" 2>&1
+  timeout 100 python bench/bench_scene.py plate_forging --device cuda:0 --dx 1e-3 --time-scale 100 --cprofile \
+    --json "$OUT/bench_plate_dx1.json" >> "$OUT/bench_hub.log" 2>&1
+  timeout 120 python bench/bench_elastic.py --device cuda:0 --plastic --sizes 100000 1000000 --warmup 10 --steps 100 \
+    --skin 0.3 --morton --csv "$OUT/bench_skin.csv" 2>&1 | q | tee -a "$OUT/bench.log"
+  timeout 60 python bench/bench_elastic.py --device cuda:0 --plastic --sizes 1000000 --warmup 10 --steps 100 \
+    --morton --csv "$OUT/bench_skin.csv" 2>&1 | q | tee -a "$OUT/bench.log"
+  left=$((${BUDGET:-540} - SECONDS)); [ $left -gt 30 ] && timeout $left python scenes/plate_forging.py --device cuda:0 \
+    --dx 1e-3 --time-scale 100 --mu 0.1 --frames 0 --quiet --out "$OUT/plate_dx1" > "$OUT/plate.log" 2>&1
+  rm -f "$OUT"/*/checkpoint.npz "$OUT"/*/*.png ;;
 H)  # a short call: the Taylor bar x3, then the ghost-die plate (frictionless, dx = 2 mm, time scale 100)
   bash "$0" E
   left=$((175 - SECONDS)); [ $left -gt 20 ] && timeout $left python scenes/plate_forging.py --device cuda:0 --dx 2e-3 \
