@@ -54,9 +54,11 @@ def bench(
     shuffle: bool = False,
     skin: float = 0.0,
     morton: bool = False,
+    reorder: int = 0,
 ) -> dict:
     scene = block_scene(n_target, plastic, shuffle, morton)
-    sim = ws.Simulation(scene, ws.SolverSettings(device=device, graph=graph, verlet_skin=skin))
+    settings = ws.SolverSettings(device=device, graph=graph, verlet_skin=skin, reorder_interval=reorder)
+    sim = ws.Simulation(scene, settings)
     sim.run(steps=warmup)
     wp.synchronize_device(device)
     t0 = time.perf_counter()
@@ -76,7 +78,9 @@ def bench(
         "device": wp.get_device(device).name,
         "material": scene.material.name,
         "graph": graph,
-        "order": ("shuffled" if shuffle else "lattice") + ("+morton" if morton else ""),
+        "order": ("shuffled" if shuffle else "lattice")
+        + ("+morton" if morton else "")
+        + (f"+reorder{reorder}" if reorder else ""),
         "verlet_skin": skin,
         "candidate_builds": sim.candidate_builds,
         "particles": sim.n,
@@ -102,6 +106,13 @@ def main() -> None:
     ap.add_argument("--shuffle", action="store_true", help="particles in random order (no memory locality)")
     ap.add_argument("--morton", action="store_true", help="then sort the particles along a Z-order curve")
     ap.add_argument("--skin", type=float, default=0.0, help="Verlet skin [dx] (SolverSettings.verlet_skin)")
+    ap.add_argument(
+        "--reorder-every",
+        type=int,
+        default=0,
+        help="re-sort the rows every this many steps (SolverSettings.reorder_interval); with --warmup N+1 and "
+        "--steps < N the timed steps follow one re-sort and include none",
+    )
     ap.add_argument("--csv", type=Path, default=None, help="append the rows to this CSV file")
     args = ap.parse_args()
     wp.config.quiet = True
@@ -117,6 +128,7 @@ def main() -> None:
             shuffle=args.shuffle,
             skin=args.skin,
             morton=args.morton,
+            reorder=args.reorder_every,
         )
         print(json.dumps(r), flush=True)
         rows.append(r)

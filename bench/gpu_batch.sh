@@ -242,6 +242,10 @@ U)  # session 8, a short call: the die scenes' step profiled (hub dx 0.5 mm, pla
     --skin 0.3 --morton --csv "$OUT/bench_skin.csv" 2>&1 | q | tee -a "$OUT/bench.log"
   timeout 60 python bench/bench_elastic.py --device cuda:0 --plastic --sizes 1000000 --warmup 10 --steps 100 \
     --morton --csv "$OUT/bench_skin.csv" 2>&1 | q | tee -a "$OUT/bench.log"
+  for r in 10 0; do  # periodic re-sorting of a shuffled block: one re-sort in the warm-up, none in the 9 timed steps
+    timeout 60 python bench/bench_elastic.py --device cuda:0 --plastic --sizes 1000000 --shuffle --warmup 11 \
+      --reorder-every $r --steps 9 --csv "$OUT/bench_skin.csv" 2>&1 | q | tee -a "$OUT/bench.log"
+  done
   left=$((${BUDGET:-540} - SECONDS)); [ $left -gt 30 ] && timeout $left python scenes/plate_forging.py --device cuda:0 \
     --dx 1e-3 --time-scale 100 --mu 0.1 --frames 0 --quiet --out "$OUT/plate_dx1" > "$OUT/plate.log" 2>&1
   rm -f "$OUT"/*/checkpoint.npz "$OUT"/*/*.png ;;

@@ -8,5 +8,5 @@
 - :mod:`kernels.fluxes` -- central fluxes and upwind dissipation D^p, D^j (P-18..26, §3)
 - :mod:`kernels.constitutive` -- neo-Hookean stress and J2 return mapping (§5)
 - :mod:`kernels.integrate` -- SSP-RK3 stage update, constraints, commit of the step (§4, §6)
-- :mod:`kernels.reduce` -- deterministic chunked reductions (no float atomics)
+- :mod:`kernels.reduce` -- deterministic chunked reductions (no float atomics), the permutation of particle rows
 """

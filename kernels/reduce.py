@@ -55,3 +55,10 @@ def cfl_time_step(
     for c in range(1, n_chunks):
         s = wp.min(s, partial_min[c])
     dt[0] = wp.min(alpha * wp.max(s, length_floor) / cp, dt_max)
+
+
+@wp.kernel
+def gather_rows(src: wp.array(dtype=Any), order: wp.array(dtype=wp.int32), dst: wp.array(dtype=Any)):
+    """dst[i] = src[order[i]]: a permutation of per-particle rows (the particle order of Simulation.reorder)."""
+    i = wp.tid()
+    dst[i] = src[order[i]]

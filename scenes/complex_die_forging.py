@@ -402,6 +402,7 @@ def build(args):
         h_over_dx=args.h_over_dx,
         mass_scaling=args.mass_scaling,
         cfl_length_floor=args.cfl_floor,
+        reorder_interval=args.reorder_every,
     )
     scene = ws.Scene(body, ws.Material.copper(), dies=[bottom, top], name="complex_die_forging")
     sim = ws.Simulation(scene, settings)  # refuses particles inside a die

@@ -136,6 +136,7 @@ def build(args) -> tuple[ws.Simulation, float, callable]:
         reference_interval=args.reference_interval,
         mass_scaling=args.mass_scaling,
         cfl_length_floor=args.cfl_floor,
+        reorder_interval=args.reorder_every,
     )
     sim = ws.Simulation(ws.Scene(body, mat, prescribed=[pulled], name="necking_bar"), settings)
 

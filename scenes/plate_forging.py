@@ -106,6 +106,7 @@ def build(args):
         volume_dissipation=not args.no_volume_dissipation,
         mass_scaling=args.mass_scaling,
         cfl_length_floor=args.cfl_floor,
+        reorder_interval=args.reorder_every,
     )
     sim = ws.Simulation(ws.Scene(body, ws.Material.copper(), dies=[bottom, top], name="plate_forging"), settings)
 

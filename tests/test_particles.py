@@ -138,3 +138,57 @@ def test_spatial_order_keeps_neighbours_close_in_memory_and_the_solution_unchang
         body.reordered(np.zeros(body.count, dtype=int))
     with pytest.raises(ws.InputError, match="cell size must be positive"):
         body.in_spatial_order(cell=0.0)
+
+
+def _pulled_block(reorder: int, graph: bool = True) -> ws.Simulation:
+    """One eighth of a copper block (mirror planes x, y, z = 0), its top layer pulled up at 5 m/s, a corner set
+    pushed sideways (a per-particle velocity), a yielding initial velocity field, the particles in random order:
+    every kind of per-particle row."""
+    body = ws.box((0, 0, 0), (4e-3, 4e-3, 6e-3), 1e-3, symmetry=[("x", 0.0), ("y", 0.0), ("z", 0.0)])
+    body = body.reordered(np.random.default_rng(5).permutation(body.count))
+    top = body.positions[:, 2] > 5e-3
+    pull = ws.PrescribedVelocity("pull", top, (0.0, 0.0, 5.0))
+    side = (body.positions[:, 2] < 1e-3) & (body.positions[:, 0] > 3e-3)
+    push = ws.PrescribedVelocity("push", side, np.full((int(side.sum()), 3), (0.5, 0.0, 0.0)), (True, False, False))
+
+    def velocity(x: np.ndarray) -> np.ndarray:  # a function of position (it follows the particles): yields at once
+        return 20.0 * np.stack([np.sin(400 * x[:, 1]), np.cos(300 * x[:, 2]), np.sin(500 * x[:, 0])], axis=1)
+
+    scene = ws.Scene(body, ws.Material.copper(), prescribed=[pull, push], initial_velocity=velocity)
+    return ws.Simulation(scene, ws.SolverSettings(reorder_interval=reorder, graph=graph))
+
+
+def test_periodic_reordering_changes_the_rows_not_the_solution(tmp_path):
+    """SolverSettings.reorder_interval: the rows are re-sorted along a Z-order curve every 10 steps, while every
+    output stays in the body's order and the solution changes by round-off only (the sums run in another order:
+    measured ~1e-16 relative); a checkpoint written between two re-sorts resumes to the bit."""
+    plain, sorted_ = _pulled_block(0), _pulled_block(10)
+    plain.run(steps=35)
+    sorted_.run(steps=35)
+    ids = sorted_.particle_ids
+    assert sorted(ids) == list(range(sorted_.n)) and not np.array_equal(ids, np.arange(sorted_.n))
+    xs = sorted_.state.x_n.numpy()  # rows now near each other in space (cells of one support: 0.6 of random)
+    assert np.mean(np.linalg.norm(np.diff(xs, axis=0), axis=1)) < 0.7 * np.mean(
+        np.linalg.norm(np.diff(plain.state.x_n.numpy(), axis=0), axis=1)
+    )
+    np.testing.assert_allclose(sorted_.positions(), plain.positions(), rtol=0, atol=1e-12 * 6e-3)
+    f0, f1 = plain.fields(), sorted_.fields()
+    assert f0["peeq"].max() > 0.0
+    for key in ("displacement", "velocity", "pressure", "peeq", "neighbours"):
+        np.testing.assert_allclose(f1[key], f0[key], rtol=0, atol=1e-10 * max(np.abs(f0[key]).max(), 1e-30))
+    for name in ("pull", "push"):
+        np.testing.assert_allclose(sorted_.reaction(name), plain.reaction(name), rtol=1e-9)
+    e0, e1 = plain.energies(), sorted_.energies()
+    for key in ("kinetic", "elastic", "plastic", "external"):
+        assert e1[key] == pytest.approx(e0[key], rel=1e-10)
+    # resume across re-sorts: checkpoint at step 35 (rows sorted at 10, 20, 30), continue to 50 both ways
+    sorted_.checkpoint(tmp_path / "c.npz")
+    sorted_.run(steps=15)
+    again = _pulled_block(10)
+    again.restore(tmp_path / "c.npz")
+    assert np.array_equal(again.particle_ids, ids)
+    again.run(steps=15)
+    np.testing.assert_array_equal(again.positions(), sorted_.positions())
+    np.testing.assert_array_equal(again.particle_ids, sorted_.particle_ids)
+    with pytest.raises(ws.InputError, match="reorder_interval"):
+        ws.SolverSettings(reorder_interval=-1)

@@ -60,7 +60,7 @@ def checkerboard_index(sim: Simulation, field: str = "pressure") -> float:
     fields, also at free surfaces and die faces, give 0; a smooth field gives a small value (its
     curvature over a kernel radius); a 2dx checkerboard gives a value of order 1.
     """
-    q = sim.fields()[field]
+    q = sim.fields(original_order=False)[field]  # in the rows the neighbour lists index
     spread = float(np.percentile(q, 95) - np.percentile(q, 5))
     if spread <= 0:
         return 0.0

@@ -46,6 +46,14 @@ def common_parser(description: str, dx: float, end_time: float) -> argparse.Argu
         help="lower bound on the length of the CFL rule P-30 as a fraction of dx (0: the paper's smallest pair "
         "distance; see SolverSettings.cfl_length_floor)",
     )
+    p.add_argument(
+        "--reorder-every",
+        type=int,
+        default=0,
+        metavar="STEPS",
+        help="re-sort the particle arrays along a Z-order curve every STEPS steps (memory locality on a GPU; "
+        "outputs keep the original order; 0: never; see SolverSettings.reorder_interval)",
+    )
     p.add_argument("--frames", type=int, default=20, help="number of ParaView frames over the run (0: none)")
     p.add_argument(
         "--frame-every", type=float, default=None, help="process time between frames [s] (replaces --frames)"
@@ -88,6 +96,8 @@ def check_common(args: argparse.Namespace) -> None:
         raise InputError(f"--end-time {args.end_time} must be a positive time in seconds.")
     if args.frames < 0:
         raise InputError("--frames must be >= 0.")
+    if args.reorder_every < 0:
+        raise InputError(f"--reorder-every {args.reorder_every} must be >= 0 steps (0: keep the particle order).")
     if isinstance(args.resume, str):  # --resume DIR: that run's folder is the output folder
         args.out, args.resume = Path(args.resume), True
     if args.resume and not (args.out / "checkpoint.npz").is_file():

@@ -45,6 +45,11 @@ class SolverSettings:
             neighbour lists (selected from the candidates), L_a, the kernel values and the reference are still
             those of the current configuration at every step, so the result is that of the plain rebuild up to
             the summation order. 0 (default) queries the grid at every step. Not with ghost dies.
+        reorder_interval: Steps between re-sorts of the particle arrays along a Z-order curve of the current
+            positions (cells of one support), so that neighbours stay near each other in memory as the body
+            flows (gathers on a GPU); 0 (default) never. Every output (positions(), fields(), frames,
+            checkpoints, reactions) stays in the particles' original order; the solution changes by round-off
+            only (the sums run in another order).
         graph: Replay the three RK stages and the commit of a step from a captured graph (CUDA graph on
             a GPU, Warp's recorded launch list on the CPU) where the step allows it (no rigid or ghost
             dies): the same kernels in the same order, so the same result to the bit, with one launch
@@ -67,6 +72,7 @@ class SolverSettings:
     mass_scaling: float = 1.0
     cfl_length_floor: float = 0.0
     verlet_skin: float = 0.0
+    reorder_interval: int = 0
     graph: bool = True
 
     def __post_init__(self) -> None:
@@ -90,5 +96,7 @@ class SolverSettings:
             raise InputError(f"dt_max = {self.dt_max} s must be positive.")
         if not (0.0 <= self.verlet_skin <= 2.0):
             raise InputError(f"verlet_skin = {self.verlet_skin} must lie in [0, 2] (of dx; 0: no skin).")
+        if self.reorder_interval < 0:
+            raise InputError("reorder_interval must be >= 0 steps (0: keep the particle order).")
         if not self.cond_limit > 1:
             raise InputError(f"cond_limit = {self.cond_limit} must exceed 1.")

@@ -42,6 +42,7 @@ from kernels import (
 )
 from warp_sph.dies import MeshDie
 from warp_sph.errors import InputError, SimulationError
+from warp_sph.particles import morton_order
 from warp_sph.scene import Scene
 from warp_sph.settings import SolverSettings
 from warp_sph.state import ParticleState
@@ -153,6 +154,8 @@ class Simulation:
         self.t = 0.0
         self.step_count = 0
         self.info = StepInfo()
+        self._order: np.ndarray | None = None  # original particle of each row (None: the body's order)
+        self._scratch: dict[object, wp.array] = {}  # one row buffer per dtype for reorder()
 
         # neighbours: capacity from the lattice count in the support sphere, grown on overflow
         r = self.support / body.dx
@@ -486,6 +489,7 @@ class Simulation:
         bits = [pv.component_bits for pv in self.scene.prescribed] or [0]
         c.group_components = wp.array(np.array(bits, dtype=np.int32), dtype=wp.int32, device=d)
         c.particle_velocity = wp.array(particle_velocity, dtype=wp.vec3d, device=d)
+        self._constraint_rows = [c.plane_mask, c.group, c.particle_velocity]  # per particle: moved by reorder()
         self._stage_constraints = []
         for stage in range(3):
             cs = integrate.Constraints()
@@ -516,6 +520,10 @@ class Simulation:
     def step(self) -> None:
         """Advance one time step (METHOD.md §4)."""
         phase = self._phase
+        every = self.settings.reorder_interval
+        if every and self.step_count and self.step_count % every == 0:
+            with phase("reorder"):
+                self.reorder()
         with phase("neighbours"):
             if self._ghost_dies:
                 self._place_ghost_dies(self.die_points, self.t)  # the ghost planes of the reference at t_n
@@ -608,6 +616,43 @@ class Simulation:
                 return
             self._graph = capture.graph
         wp.capture_launch(self._graph)
+
+    def reorder(self) -> None:
+        """Sort the particle arrays along a Z-order curve of the positions at t_n (cells of one support), so that
+        neighbours are near each other in memory; the lists and L_a are rebuilt at the next step. Outputs keep
+        the original particle order (:attr:`particle_ids` maps rows to particles)."""
+        order = morton_order(self.state.x_n.numpy(), self.support)
+        if not np.array_equal(order, np.arange(self.n)):
+            self._permute(order)
+
+    @property
+    def particle_ids(self) -> np.ndarray:
+        """The original index (the body's order) of the particle in each row of the device arrays."""
+        return np.arange(self.n) if self._order is None else self._order.copy()
+
+    def _permute(self, order: np.ndarray) -> None:
+        """Move row order[i] of every per-particle array to row i (state, die forces, constraints)."""
+        idx = wp.array(np.asarray(order, dtype=np.int32), dtype=wp.int32, device=self.device)
+        rows = [*self.state.numpy_arrays(), *self.die_force, *self._constraint_rows]
+        for arr in rows:
+            tmp = self._scratch.get(arr.dtype)
+            if tmp is None:
+                tmp = self._scratch[arr.dtype] = wp.empty(self.n, dtype=arr.dtype, device=self.device)
+            wp.launch(reduce.gather_rows, dim=self.n, inputs=[arr, idx, tmp], device=self.device)
+            wp.copy(arr, tmp)
+        self._order = np.asarray(order) if self._order is None else self._order[order]
+        if np.array_equal(self._order, np.arange(self.n)):
+            self._order = None
+        self._reference_fresh = True  # lists and L of the reference in its new order
+        self._candidates_stale = True
+
+    def _original(self, a: np.ndarray) -> np.ndarray:
+        """Rows of a per-particle host array put back into the original particle order."""
+        if self._order is None:
+            return a
+        out = np.empty_like(a)
+        out[self._order] = a
+        return out
 
     def ensure_neighbours(self) -> bool:
         """Build neighbour lists, L_a and dt for the reference at t_n unless they are current; True if built
@@ -1026,8 +1071,9 @@ class Simulation:
         if bad < self.n:
             pos = s.x_n.numpy()[bad]
             J = float(s.J.numpy()[bad] * s.j_n.numpy()[bad])
+            pid = bad if self._order is None else int(self._order[bad])
             raise SimulationError(
-                f"unstable at step {self.step_count}, t = {self.t:.6e} s: particle {bad} at "
+                f"unstable at step {self.step_count}, t = {self.t:.6e} s: particle {pid} at "
                 f"({pos[0]:.4e}, {pos[1]:.4e}, {pos[2]:.4e}) m has J = {J:.4e} or a non-finite state. "
                 f"Likely causes: time step too large (cfl = {self.settings.cfl}), too few neighbours "
                 f"(max {self.info.max_neighbours}), or a boundary moving too fast for dt = {self.info.dt:.3e} s."
@@ -1036,9 +1082,11 @@ class Simulation:
     # ------------------------------------------------------------------ checkpoints
     def snapshot(self) -> dict[str, object]:
         """A host copy of the complete state (arrays and metadata), e.g. the last state known to be good."""
-        arrays = {f"state_{k}": v for k, v in self.state.numpy().items()}
+        arrays = {f"state_{k}": self._original(v) for k, v in self.state.numpy().items()}  # the body's order
         for k, f in enumerate(self.die_force):
-            arrays[f"die_force_{k}"] = f.numpy().copy()
+            arrays[f"die_force_{k}"] = self._original(f.numpy().copy())
+        if self._order is not None:
+            arrays["row_order"] = self._order.astype(np.int64)
         meta = {
             "scene": self.scene.name,
             "particles": self.n,
@@ -1074,9 +1122,13 @@ class Simulation:
                     f"checkpoint '{path}' is of scene '{meta['scene']}' with {meta['particles']} particles, not "
                     f"'{self.scene.name}' with {self.n}: resume with the same scene and --dx."
                 )
+            if self._order is not None:  # back to the body's order first (the constraint rows follow it)
+                self._permute(np.argsort(self._order))
             self.state.load({k[6:]: data[k] for k in data.files if k.startswith("state_")})
             for k, f in enumerate(self.die_force):
                 f.assign(data[f"die_force_{k}"])
+            if "row_order" in data.files:  # the rows as they were when it was written: the same sums
+                self._permute(np.asarray(data["row_order"]))
         self.t, self.step_count = float(meta["t"]), int(meta["step_count"])
         self.die_points = [np.array(p) for p in meta["die_points"]]
         if meta["capacity"] != self.capacity:
@@ -1136,7 +1188,8 @@ class Simulation:
         """Force [N] exerted on the body by the prescribed-velocity set ``name`` over the last step."""
         if name not in self.group_masks:
             raise InputError(f"no prescribed-velocity set '{name}': the sets are {list(self.group_masks)}.")
-        return np.sum(self.state.reaction.numpy()[self.group_masks[name]], axis=0)
+        mask = self.group_masks[name] if self._order is None else self.group_masks[name][self._order]
+        return np.sum(self.state.reaction.numpy()[mask], axis=0)
 
     def support_monitor(self) -> dict[str, float]:
         """Particle disorder at the last neighbour build: the smallest neighbour count among the
@@ -1173,16 +1226,17 @@ class Simulation:
         return out
 
     def positions(self) -> np.ndarray:
-        """Particle positions at t_n [m] (copy)."""
-        return self.state.x_n.numpy().copy()
+        """Particle positions at t_n [m] (copy), in the body's order."""
+        return self._original(self.state.x_n.numpy().copy())
 
     def volumes(self) -> np.ndarray:
-        """Particle volumes at t_n, J V0 [m^3]."""
+        """Particle volumes at t_n, J V0 [m^3], in the body's order."""
         s = self.state
-        return s.V0.numpy() * s.J.numpy() * s.j_n.numpy()
+        return self._original(s.V0.numpy() * s.J.numpy() * s.j_n.numpy())
 
-    def fields(self) -> dict[str, np.ndarray]:
-        """Host copies of the output fields at t_n (SI units; pressure positive in compression)."""
+    def fields(self, original_order: bool = True) -> dict[str, np.ndarray]:
+        """Host copies of the output fields at t_n (SI units; pressure positive in compression), in the body's
+        order (``original_order=False``: in the rows of the device arrays, as the neighbour lists index them)."""
         s, d = self.state, self.device
         pr = wp.zeros(self.n, dtype=wp.float64, device=d)
         vm = wp.zeros(self.n, dtype=wp.float64, device=d)
@@ -1194,9 +1248,9 @@ class Simulation:
             device=d,
         )
         x = s.x_n.numpy().copy()
-        return {
+        out = {
             "position": x,
-            "displacement": x - self.scene.body.positions,
+            "displacement": x - self.scene.body.positions[self.particle_ids],
             "velocity": s.v_n.numpy().copy(),
             "pressure": pr.numpy().copy(),
             "von_mises": vm.numpy().copy(),
@@ -1204,3 +1258,4 @@ class Simulation:
             "J": s.J.numpy() * s.j_n.numpy(),
             "neighbours": self.count.numpy().copy(),
         }
+        return {k: self._original(v) for k, v in out.items()} if original_order else out
