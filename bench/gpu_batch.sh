@@ -221,9 +221,8 @@ T)  # session 8: the hub's step profiled, then the hub at dx = 1 and 0.5 mm with
   resumable
   if [ ! -f $d/hubprof.done ]; then
     timeout 150 python bench/bench_scene.py complex_die_forging --device cuda:0 --dx 5e-4 --time-scale 100 --ghost-dies \
-      --cprofile --json "$OUT/bench_hub_dx0.5.json" > "$OUT/bench_hub.log" 2>&1
-    timeout 100 python bench/bench_scene.py plate_forging --device cuda:0 --dx 1e-3 --time-scale 100 --cprofile \
-      --json "$OUT/bench_plate_dx1.json" >> "$OUT/bench_hub.log" 2>&1; touch $d/hubprof.done
+      --warmup 5 --steps 20 --cprofile --json "$OUT/bench_hub_dx0.5.json" > "$OUT/bench_hub.log" 2>&1
+    touch $d/hubprof.done
   fi
   for dx in 5e-4 1e-3; do
     run1 hub_dx${dx}_floor0.5 python scenes/complex_die_forging.py --device cuda:0 --dx $dx --time-scale 100 --ghost-dies \
