@@ -248,6 +248,15 @@ U)  # session 8, a short call: the die scenes' step profiled (hub dx 0.5 mm, pla
   left=$((${BUDGET:-540} - SECONDS)); [ $left -gt 30 ] && timeout $left python scenes/plate_forging.py --device cuda:0 \
     --dx 1e-3 --time-scale 100 --mu 0.1 --frames 0 --quiet --out "$OUT/plate_dx1" > "$OUT/plate.log" 2>&1
   rm -f "$OUT"/*/checkpoint.npz "$OUT"/*/*.png ;;
+V)  # session 8, the last ~4 minutes: periodic re-sorting of a shuffled 1e6 block, the Verlet skin, the hub's profile
+  for r in 10 0; do
+    timeout 70 python bench/bench_elastic.py --device cuda:0 --plastic --sizes 1000000 --shuffle --warmup 11 \
+      --reorder-every $r --steps 9 --csv "$OUT/bench_v.csv" 2>&1 | q | tee -a "$OUT/bench.log"
+  done
+  timeout 50 python bench/bench_elastic.py --device cuda:0 --plastic --sizes 1000000 --morton --skin 0.3 --warmup 10 \
+    --steps 30 --csv "$OUT/bench_v.csv" 2>&1 | q | tee -a "$OUT/bench.log"
+  timeout 80 python bench/bench_scene.py complex_die_forging --device cuda:0 --dx 5e-4 --time-scale 100 --ghost-dies \
+    --warmup 5 --steps 20 --json "$OUT/bench_hub_dx0.5.json" > "$OUT/bench_hub.log" 2>&1 ;;
 H)  # a short call: the Taylor bar x3, then the ghost-die plate (frictionless, dx = 2 mm, time scale 100)
   bash "$0" E
   left=$((175 - SECONDS)); [ $left -gt 20 ] && timeout $left python scenes/plate_forging.py --device cuda:0 --dx 2e-3 \
