@@ -103,17 +103,24 @@ def table(args: argparse.Namespace) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.2))
+    fig, (a1, a4, a2) = plt.subplots(1, 3, figsize=(15, 4.2))
     a3 = a2.twinx()
     for k, (_, dx, h) in enumerate(curves):
         s = 1e3 * h["stroke"]
         a1.plot(s, 1e-6 * h["die_force"], f"C{k}-", label=f"dx = {1e3 * dx:g} mm")
+        a4.semilogy(s, 1e-6 * h["die_force"], f"C{k}-", label=f"dx = {1e3 * dx:g} mm")
         a2.plot(s, h["fill_fraction"], f"C{k}-", label=f"fill, dx = {1e3 * dx:g} mm")
         a3.plot(s, 1e9 * h["flash_volume"], f"C{k}--", label=f"flash, dx = {1e3 * dx:g} mm")
     for s in STROKES:
         a1.axvline(1e3 * s, color="0.8", lw=0.6)
     a1.set_xlabel("stroke [mm]")
     a1.set_ylabel("top-die force, full part [MN]")
+    a4.set_xlim(14.0, 1e3 * cd.STROKE)
+    a4.set_ylim(1.5, 30.0)
+    a4.set_xlabel("stroke [mm]")
+    a4.set_ylabel("top-die force near closure [MN] (log)")
+    a4.grid(alpha=0.3, which="both")
+    a4.legend(fontsize=8)
     a2.set_xlabel("stroke [mm]")
     a2.set_ylabel("fill fraction of the space between the dies [-]")
     a2.set_ylim(0, 1.05)
