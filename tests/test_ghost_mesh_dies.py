@@ -5,8 +5,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import warp as wp
 
 import warp_sph as ws
+from kernels import contact, mirror
 from tests.test_contact import box_mesh
 from warp_sph.dies import FlatDie, MeshDie
 from warp_sph.runner import smoothstep_ramp
@@ -115,10 +117,6 @@ def test_ghost_mesh_dies_are_checked(copper):
 # ---- the half ball behind a tangent plane in which an image needs no mesh query (kernels/contact.py) ----------
 def _flat_radii(die: MeshDie, c: np.ndarray, n, radius: float, phi: float) -> np.ndarray:
     """die_flat of particles at distance phi [m] in front of the die surface points c [m] (normal n)."""
-    import warp as wp
-
-    from kernels import contact, mirror
-
     c = np.atleast_2d(np.asarray(c, float))
     normals = np.broadcast_to(np.asarray(n, float), c.shape)
     md = contact.MeshDie()
@@ -156,13 +154,20 @@ def test_the_flat_radius_is_the_distance_to_the_die_surface_behind_the_plane():
     assert rho[3] == 0.0  # 0.5 mm < support / 4
 
 
+@wp.kernel
+def _no_flat_radius(
+    die0: contact.MeshDie, die1: contact.MeshDie, radius: wp.float64, X: wp.array(dtype=wp.vec3d),
+    planes: mirror.MirrorPlanes,
+):  # fmt: skip
+    """die_flat_radius with every radius 0: a mesh query for every image."""
+    planes.die_flat[wp.tid()] = wp.float64(0.0)
+
+
 def test_the_flat_radius_shortcut_finds_the_same_die_images(monkeypatch, tmp_path):
     """The hub at dx = 2 mm on its bottom die: the neighbour lists with the half-ball shortcut are those of a mesh
     query for every image (die_flat forced to 0), entry by entry."""
     sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scenes"))
     import complex_die_forging as cd
-
-    from kernels import contact
 
     args = cd.parser().parse_args(["--dx", "2e-3", "--ghost-dies", "--end-time", "1e-4", "--out", str(tmp_path)])
     sim = cd.build(args)[0]
@@ -174,16 +179,3 @@ def test_the_flat_radius_shortcut_finds_the_same_die_images(monkeypatch, tmp_pat
     assert np.array_equal(sim.count.numpy(), n)
     assert np.array_equal(sim.neighbours.numpy(), lists)
     assert not np.any(sim.mirror_planes.die_flat.numpy())
-
-
-import warp as _wp  # noqa: E402
-
-from kernels.contact import MeshDie as _KMeshDie  # noqa: E402
-from kernels.mirror import MirrorPlanes as _MirrorPlanes  # noqa: E402
-
-
-@_wp.kernel
-def _no_flat_radius(
-    die0: _KMeshDie, die1: _KMeshDie, radius: _wp.float64, X: _wp.array(dtype=_wp.vec3d), planes: _MirrorPlanes
-):
-    planes.die_flat[_wp.tid()] = _wp.float64(0.0)
