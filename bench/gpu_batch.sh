@@ -15,6 +15,14 @@ pack() { (cd "$OUT" && ls -d */ >/dev/null 2>&1 && tar czf runs.tgz.part --exclu
 # batches P, R, S: runs kept in gpu_runs/ (resumed from their checkpoints on a warm machine), BUDGET seconds a call;
 # run1 NAME CMD... skips a completed run and gives the rest of the budget to the next one
 resumable() { d=gpu_runs; mkdir -p $d; end=$((SECONDS + ${BUDGET:-540})); }
+# session 8: the hub's step at dx = 0.5 mm profiled (phases; extra arguments, e.g. --cprofile, go to bench_scene.py)
+hub_profile() { local t=$1; shift; timeout $t python bench/bench_scene.py complex_die_forging --device cuda:0 --dx 5e-4 \
+  --time-scale 100 --ghost-dies --warmup 5 --steps 20 "$@" --json "$OUT/bench_hub_dx0.5.json" > "$OUT/bench_hub.log" 2>&1; }
+# a shuffled 1e6 block with and without periodic re-sorting (one re-sort in the warm-up, none in the 9 timed steps)
+resort_bench() { for r in 10 0; do
+    timeout 70 python bench/bench_elastic.py --device cuda:0 --plastic --sizes 1000000 --shuffle --warmup 11 \
+      --reorder-every $r --steps 9 --csv "$1" 2>&1 | q | tee -a "$OUT/bench.log"
+  done; }
 left() { echo $((end - SECONDS)); }
 run1() { local name=$1; shift; [ -f $d/$name/summary.json ] && grep -q '"completed"' $d/$name/summary.json && return
   local t=$(left); [ $t -lt 30 ] && return; local r=""; [ -f $d/$name/checkpoint.npz ] && r="--resume"
@@ -200,12 +208,7 @@ S)  # after session 7 (Taylor done, levers measured): the hub at dx = 0.5 mm to 
     # steps at ~9 ms, two or three calls on one warm machine), the necking bar at r0/32 (issue 3), then the Verlet
     # skin and 4e6 particles of the benchmark (issue 7). Resumable like P: call again with BUDGET = seconds.
   resumable
-  if [ ! -f $d/hubprof.done ]; then  # session 8: where the hub's step spends its time (phases, host profile)
-    timeout 150 python bench/bench_scene.py complex_die_forging --device cuda:0 --dx 5e-4 --time-scale 100 --ghost-dies \
-      --cprofile --json "$OUT/bench_hub_dx0.5.json" > "$OUT/bench_hub.log" 2>&1
-    timeout 100 python bench/bench_scene.py plate_forging --device cuda:0 --dx 1e-3 --time-scale 100 --cprofile \
-      --json "$OUT/bench_plate_dx1.json" >> "$OUT/bench_hub.log" 2>&1; touch $d/hubprof.done
-  fi
+  [ -f $d/hubprof.done ] || { hub_profile 150 --cprofile; touch $d/hubprof.done; }
   run1 hub_dx0.5_ghost python scenes/complex_die_forging.py --device cuda:0 --dx 5e-4 --time-scale 100 --ghost-dies --no-snapshots
   run1 necking_n32_ts10 python scenes/necking_bar.py --device cuda:0 --dx $(python -c "print(6.413e-3/32)") --time-scale 10
   if [ ! -f $d/skin.done ] && [ $(left) -gt 90 ]; then
@@ -219,11 +222,7 @@ T)  # session 8: the hub's step profiled, then the hub at dx = 1 and 0.5 mm with
     # without the floor measures what the floor changes), then the plate at dx = 1 mm through its stroke (issue 7's
     # goal: under 10 minutes). Resumable like P: call again with BUDGET = seconds.
   resumable
-  if [ ! -f $d/hubprof.done ]; then
-    timeout 150 python bench/bench_scene.py complex_die_forging --device cuda:0 --dx 5e-4 --time-scale 100 --ghost-dies \
-      --warmup 5 --steps 20 --cprofile --json "$OUT/bench_hub_dx0.5.json" > "$OUT/bench_hub.log" 2>&1
-    touch $d/hubprof.done
-  fi
+  [ -f $d/hubprof.done ] || { hub_profile 150 --cprofile; touch $d/hubprof.done; }
   for dx in 5e-4 1e-3; do
     run1 hub_dx${dx}_floor0.5 python scenes/complex_die_forging.py --device cuda:0 --dx $dx --time-scale 100 --ghost-dies \
       --cfl-floor 0.5 --no-snapshots
@@ -233,30 +232,22 @@ T)  # session 8: the hub's step profiled, then the hub at dx = 1 and 0.5 mm with
   (cd $d && tar czf "$OUT/runs.tgz" --exclude='checkpoint.npz' --exclude='*.png' *) ;;
 U)  # session 8, a short call: the die scenes' step profiled (hub dx 0.5 mm, plate dx 1 mm), the Verlet skin on the
     # benchmark block, then the plate at dx = 1 mm for what is left (ms/step over its first part of the stroke)
-  timeout 150 python bench/bench_scene.py complex_die_forging --device cuda:0 --dx 5e-4 --time-scale 100 --ghost-dies \
-    --cprofile --json "$OUT/bench_hub_dx0.5.json" > "$OUT/bench_hub.log" 2>&1
+  hub_profile 150 --cprofile
   timeout 100 python bench/bench_scene.py plate_forging --device cuda:0 --dx 1e-3 --time-scale 100 --cprofile \
     --json "$OUT/bench_plate_dx1.json" >> "$OUT/bench_hub.log" 2>&1
   timeout 120 python bench/bench_elastic.py --device cuda:0 --plastic --sizes 100000 1000000 --warmup 10 --steps 100 \
     --skin 0.3 --morton --csv "$OUT/bench_skin.csv" 2>&1 | q | tee -a "$OUT/bench.log"
   timeout 60 python bench/bench_elastic.py --device cuda:0 --plastic --sizes 1000000 --warmup 10 --steps 100 \
     --morton --csv "$OUT/bench_skin.csv" 2>&1 | q | tee -a "$OUT/bench.log"
-  for r in 10 0; do  # periodic re-sorting of a shuffled block: one re-sort in the warm-up, none in the 9 timed steps
-    timeout 60 python bench/bench_elastic.py --device cuda:0 --plastic --sizes 1000000 --shuffle --warmup 11 \
-      --reorder-every $r --steps 9 --csv "$OUT/bench_skin.csv" 2>&1 | q | tee -a "$OUT/bench.log"
-  done
+  resort_bench "$OUT/bench_skin.csv"
   left=$((${BUDGET:-540} - SECONDS)); [ $left -gt 30 ] && timeout $left python scenes/plate_forging.py --device cuda:0 \
     --dx 1e-3 --time-scale 100 --mu 0.1 --frames 0 --quiet --out "$OUT/plate_dx1" > "$OUT/plate.log" 2>&1
   rm -f "$OUT"/*/checkpoint.npz "$OUT"/*/*.png ;;
 V)  # session 8, the last ~4 minutes: periodic re-sorting of a shuffled 1e6 block, the Verlet skin, the hub's profile
-  for r in 10 0; do
-    timeout 70 python bench/bench_elastic.py --device cuda:0 --plastic --sizes 1000000 --shuffle --warmup 11 \
-      --reorder-every $r --steps 9 --csv "$OUT/bench_v.csv" 2>&1 | q | tee -a "$OUT/bench.log"
-  done
+  resort_bench "$OUT/bench_v.csv"
   timeout 50 python bench/bench_elastic.py --device cuda:0 --plastic --sizes 1000000 --morton --skin 0.3 --warmup 10 \
     --steps 30 --csv "$OUT/bench_v.csv" 2>&1 | q | tee -a "$OUT/bench.log"
-  timeout 80 python bench/bench_scene.py complex_die_forging --device cuda:0 --dx 5e-4 --time-scale 100 --ghost-dies \
-    --warmup 5 --steps 20 --json "$OUT/bench_hub_dx0.5.json" > "$OUT/bench_hub.log" 2>&1 ;;
+  hub_profile 80 ;;
 H)  # a short call: the Taylor bar x3, then the ghost-die plate (frictionless, dx = 2 mm, time scale 100)
   bash "$0" E
   left=$((175 - SECONDS)); [ $left -gt 20 ] && timeout $left python scenes/plate_forging.py --device cuda:0 --dx 2e-3 \
