@@ -230,6 +230,16 @@ T)  # session 8: the hub's step profiled, then the hub at dx = 1 and 0.5 mm with
   run1 plate_dx1_mu0.1 python scenes/plate_forging.py --device cuda:0 --dx 1e-3 --time-scale 100 --mu 0.1
   tail -n 2 $d/*.log > "$OUT/tails.txt"
   (cd $d && tar czf "$OUT/runs.tgz" --exclude='checkpoint.npz' --exclude='*.png' *) ;;
+W)  # session 9: what issues 5, 7 and 3 still lack, most needed first, resumable (BUDGET seconds a call): the hub at
+    # dx = 0.5 mm with the P-30 floor through its stroke, the plate at dx = 1 mm through its stroke (timed), the
+    # necking bar at r0/32, time scale 10 (history only)
+  resumable
+  run1 hub_dx5e-4_floor0.5 python scenes/complex_die_forging.py --device cuda:0 --dx 5e-4 --time-scale 100 --ghost-dies \
+    --cfl-floor 0.5 --no-snapshots
+  run1 plate_dx1_mu0.1 python scenes/plate_forging.py --device cuda:0 --dx 1e-3 --time-scale 100 --mu 0.1
+  run1 necking_n32_ts10 python scenes/necking_bar.py --device cuda:0 --dx $(python -c "print(6.413e-3/32)") --time-scale 10
+  tail -n 3 $d/*.log > "$OUT/tails.txt"
+  (cd $d && tar czf "$OUT/runs.tgz" --exclude='checkpoint.npz' --exclude='*.png' *) ;;
 U)  # session 8, a short call: the die scenes' step profiled (hub dx 0.5 mm, plate dx 1 mm), the Verlet skin on the
     # benchmark block, then the plate at dx = 1 mm for what is left (ms/step over its first part of the stroke)
   hub_profile 150 --cprofile
