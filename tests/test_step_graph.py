@@ -144,3 +144,23 @@ def test_verlet_skin_is_refused_with_ghost_dies() -> None:
     scene = ws.Scene(body, ws.Material.copper(), dies=[wall])
     with pytest.raises(ws.InputError, match="verlet_skin"):
         ws.Simulation(scene, ws.SolverSettings(device="cpu", verlet_skin=0.3))
+
+
+def test_every_lever_together_reproduces_the_plain_step() -> None:
+    """Issue 7's identity check with all the levers at once: graph replay, Verlet skin 0.3 dx and a Z-order re-sort
+    every 10 steps against plain launches with none of them, the pulled plastic block in a shuffled order, 60 steps:
+    every output field (body order) within 1e-12 of its largest magnitude."""
+    scene = _pulled_block(ws.Material.copper())
+    rng = np.random.default_rng(5)
+    perm = rng.permutation(scene.body.count)
+    shuffled = ws.Scene(scene.body.reordered(perm), scene.material, prescribed=scene.prescribed,
+                        initial_velocity=scene.initial_velocity[perm], name="pulled-block-shuffled")  # fmt: skip
+    plain = _run(shuffled, graph=False, steps=60)
+    fast = _run(shuffled, graph=True, steps=60, verlet_skin=0.3, reorder_interval=10)
+    assert fast.candidate_builds < 60, "the skin must skip rebuilds"
+    assert not np.array_equal(fast.particle_ids, np.arange(fast.n)), "the rows must have been re-sorted"
+    a, b = plain.fields(), fast.fields()
+    assert a["peeq"].max() > 1e-3, "the block must yield"
+    for name in ("position", "velocity", "pressure", "von_mises", "peeq", "J"):
+        scale = np.abs(a[name]).max()
+        assert np.abs(a[name] - b[name]).max() <= 1e-12 * scale, f"field '{name}' differs beyond round-off"

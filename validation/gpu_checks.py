@@ -17,6 +17,11 @@ graph: the elasto-plastic block of the benchmark (--particles, default 32 768, r
 with the step replayed from a captured graph and with every kernel launched from Python; prints the largest relative
 difference of each state array and whether the two are bitwise identical (issue 7: 1e-12 relative).
 
+optimised: issue 7's identity check with every lever on. A shuffled elasto-plastic block (--particles, default
+32 768, random velocity of 20 m/s so that it yields) stepped 60 times plainly (no graph, no skin, the particles kept
+in their order) and optimised (graph replay, Verlet skin 0.3 dx, Z-order re-sort every 20 steps); prints the largest
+difference of each output field (body order) relative to the field's largest magnitude (issue 7: 1e-12).
+
 memory: asks for a block larger than the free device memory and prints the refusal (which must
 name how many particles fit), then allocates a block of 80% of that figure to show it does fit.
 """
@@ -126,6 +131,29 @@ def graph(args: argparse.Namespace) -> None:
                       "per_array": worst}))  # fmt: skip
 
 
+def optimised(args: argparse.Namespace) -> None:
+    sys.path.insert(0, str(ROOT / "bench"))
+    from bench_elastic import block_scene
+
+    scene = block_scene(args.particles, plastic=True, shuffle=True)
+    scene.initial_velocity = 200.0 * scene.initial_velocity  # 0.1 -> 20 m/s: plastic flow within the 60 steps
+    plain = ws.SolverSettings(device=args.device, graph=False)
+    fast = ws.SolverSettings(device=args.device, graph=True, verlet_skin=0.3, reorder_interval=20)
+    out = {}
+    for tag, settings in (("plain", plain), ("optimised", fast)):
+        sim = ws.Simulation(scene, settings)
+        sim.run(steps=60)
+        out[tag] = sim.fields()
+    worst = {}
+    for name, a in out["plain"].items():
+        b = out["optimised"][name]
+        scale = max(float(np.max(np.abs(a))), 1e-300)
+        worst[name] = float(np.max(np.abs(a - b))) / scale
+    print(json.dumps({"device": args.device, "particles": int(a.shape[0]), "steps": 60,
+                      "max_peeq": float(out["plain"]["peeq"].max()), "max_rel_difference": max(worst.values()),
+                      "within_1e-12": max(worst.values()) <= 1e-12, "per_field": worst}))  # fmt: skip
+
+
 def memory(args: argparse.Namespace) -> None:
     import warp as wp
 
@@ -159,14 +187,14 @@ def memory(args: argparse.Namespace) -> None:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("what", choices=["soak", "determinism", "memory", "graph"])
+    ap.add_argument("what", choices=["soak", "determinism", "memory", "graph", "optimised"])
     ap.add_argument("--device", default="cuda:0", help="Warp device")
     ap.add_argument("--steps", type=int, default=100_000, help="soak: time steps")
-    ap.add_argument("--particles", type=int, default=32_768, help="graph: particles of the block")
+    ap.add_argument("--particles", type=int, default=32_768, help="graph, optimised: particles of the block")
     ap.add_argument("--every", type=int, default=1000, help="soak: steps between records")
     ap.add_argument("--out", type=Path, default=Path("results/soak"), help="soak: output folder")
     args = ap.parse_args()
-    {"soak": soak, "determinism": determinism, "memory": memory, "graph": graph}[args.what](args)
+    {"soak": soak, "determinism": determinism, "memory": memory, "graph": graph, "optimised": optimised}[args.what](args)
 
 
 if __name__ == "__main__":
