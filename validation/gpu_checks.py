@@ -194,7 +194,8 @@ def main() -> None:
     ap.add_argument("--every", type=int, default=1000, help="soak: steps between records")
     ap.add_argument("--out", type=Path, default=Path("results/soak"), help="soak: output folder")
     args = ap.parse_args()
-    {"soak": soak, "determinism": determinism, "memory": memory, "graph": graph, "optimised": optimised}[args.what](args)
+    checks = {"soak": soak, "determinism": determinism, "memory": memory, "graph": graph, "optimised": optimised}
+    checks[args.what](args)
 
 
 if __name__ == "__main__":
