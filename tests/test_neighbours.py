@@ -42,7 +42,7 @@ def test_memory_estimate_covers_the_allocations(copper):
     body = ws.box((0, 0, 0), (6e-3, 5e-3, 4e-3), 1e-3)
     sim = ws.Simulation(ws.Scene(body, copper))
     allocated = sum(getattr(sim.state, f).capacity for f in sim.state.__dataclass_fields__)
-    allocated += sim.neighbours.capacity + sim.count.capacity + sim._sites.capacity + sim._flux_sites.capacity
+    allocated += sim.neighbours.capacity + sim.count.capacity
     estimate = ws.stepper.estimate_device_bytes(sim.n, sim.capacity)
     assert allocated <= estimate < 1.3 * allocated + 200_000
 
