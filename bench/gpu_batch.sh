@@ -236,14 +236,6 @@ W)  # session 9: what issues 5, 7 and 3 still lack, most needed first, resumable
   resumable
   [ -f $d/optimised.json ] || timeout 90 python validation/gpu_checks.py optimised --device cuda:0 --particles 100000 \
     2>&1 | q > $d/optimised.json
-  if [ ! -f $d/bench_w.done ]; then  # neighbour records (session 9) before/after: the code before, carried as .gpu/base
-    base=/tmp/wsph/base; rm -rf $base; mkdir -p $base; [ -f .gpu/base/base.tgz ] && tar xzf .gpu/base/base.tgz -C $base
-    for b in $base/bench/bench_elastic.py bench/bench_elastic.py; do
-      timeout 80 python $b --device cuda:0 --plastic --sizes 1000000 --morton --skin 0.3 --warmup 10 --steps 30 \
-        --csv $d/bench_w.csv 2>&1 | q | tee -a $d/bench_w.log; done
-    timeout 60 python bench/bench_elastic.py --device cuda:0 --plastic --sizes 100000 --morton --skin 0.3 --warmup 10 \
-      --steps 100 --csv $d/bench_w.csv 2>&1 | q | tee -a $d/bench_w.log; touch $d/bench_w.done
-  fi
   run1 hub_dx5e-4_floor0.5 python scenes/complex_die_forging.py --device cuda:0 --dx 5e-4 --time-scale 100 --ghost-dies \
     --cfl-floor 0.5 --no-snapshots
   run1 plate_dx1_mu0.1 python scenes/plate_forging.py --device cuda:0 --dx 1e-3 --time-scale 100 --mu 0.1

@@ -22,7 +22,6 @@ from kernels.mirror import (
     image_velocity,
     neighbour_index,
 )
-from kernels.records import FluxSite, Site
 from kernels.sph import wendland_c2_grad
 from kernels.tensor import tensor_cross
 
@@ -58,14 +57,21 @@ def momentum_dissipation(
 
 @wp.kernel
 def conservation_rates(
-    sites: wp.array(dtype=Site),
-    flux_sites: wp.array(dtype=FluxSite),
+    X: wp.array(dtype=wp.vec3d),
+    V: wp.array(dtype=wp.float64),
+    J_n: wp.array(dtype=wp.float64),
+    L: wp.array(dtype=wp.mat33d),
     neighbours: wp.array2d(dtype=wp.int32),
     count: wp.array(dtype=wp.int32),
     planes: MirrorPlanes,
     h_smooth: wp.float64,
     waves: WaveSpeeds,
     stab: Stabilisation,
+    v: wp.array(dtype=wp.vec3d),
+    PL: wp.array(dtype=wp.mat33d),
+    p: wp.array(dtype=wp.float64),
+    grad_v: wp.array(dtype=wp.mat33d),
+    grad_p: wp.array(dtype=wp.vec3d),
     f: wp.array(dtype=wp.mat33d),
     h: wp.array(dtype=wp.mat33d),
     force: wp.array(dtype=wp.vec3d),
@@ -87,17 +93,15 @@ def conservation_rates(
     power [W] of the dies on a, central ghost force . die velocity (the upwind part of the die's power is
     in the dissipation rate, which sums -D . v_a over the ghost pairs too)."""
     a = wp.tid()
-    sa = sites[a]
-    fa = flux_sites[a]
-    xa = sa.X
-    Va = sa.V
-    La = fa.L
-    PLa = fa.PL
-    va = sa.v
-    pa = sa.p
-    Ga = fa.grad_v
-    gpa = fa.grad_p
-    rho_a = waves.rho0 / fa.J_n
+    xa = X[a]
+    Va = V[a]
+    La = L[a]
+    PLa = PL[a]
+    va = v[a]
+    pa = p[a]
+    Ga = grad_v[a]
+    gpa = grad_p[a]
+    rho_a = waves.rho0 / J_n[a]
     half_lin = wp.float64(0.5) * stab.linear
     central = wp.vec3d()
     upwind = wp.vec3d()
@@ -108,25 +112,23 @@ def conservation_rates(
     for k in range(count[a]):
         e = neighbours[a, k]
         b = neighbour_index(e)
-        sb = sites[b]
-        fb = flux_sites[b]
-        dX = image_point(e, a, sb.X, planes) - xa
+        dX = image_point(e, a, X[b], planes) - xa
         gw = wendland_c2_grad(-dX, h_smooth)
-        VV = Va * sb.V
-        Lb = image_tensor(e, a, fb.L, planes)
-        pair = VV * ((PLa + image_tensor(e, a, fb.PL, planes)) * gw)
+        VV = Va * V[b]
+        Lb = image_tensor(e, a, L[b], planes)
+        pair = VV * ((PLa + image_tensor(e, a, PL[b], planes)) * gw)
         central += pair
         pair_up = wp.vec3d()
         if stab.momentum != 0 or stab.volume != 0:
             gs_norm = VV * wp.length((La + Lb) * gw)
-            rho_ave = wp.float64(0.5) * (rho_a + waves.rho0 / fb.J_n)
+            rho_ave = wp.float64(0.5) * (rho_a + waves.rho0 / J_n[b])
             if stab.momentum != 0:
-                vb = image_velocity(e, a, sb.v, planes) - half_lin * (image_tensor(e, a, fb.grad_v, planes) * dX)
+                vb = image_velocity(e, a, v[b], planes) - half_lin * (image_tensor(e, a, grad_v[b], planes) * dX)
                 jump = vb - (va + half_lin * (Ga * dX))
                 pair_up = momentum_dissipation(gs_norm, rho_ave, wp.normalize(dX), jump, waves)
                 upwind += pair_up
             if stab.volume != 0:
-                pb = sb.p - half_lin * wp.dot(image_vector(e, a, fb.grad_p, planes), dX)
+                pb = p[b] - half_lin * wp.dot(image_vector(e, a, grad_p[b], planes), dX)
                 jump_p = pb - (pa + half_lin * wp.dot(gpa, dX))
                 vol += gs_norm / (wp.float64(2.0) * rho_ave * waves.cp) * jump_p
         side = die_crossing(e, a, planes)

@@ -7,7 +7,6 @@ V_a df_a/dt = sum_b 1/2 (v_b - v_a) (x) g_ab = V_a (grad v)_a.
 import warp as wp
 
 from kernels.mirror import MirrorPlanes, image_point, image_velocity, neighbour_index
-from kernels.records import Site
 from kernels.sph import wendland_c2_grad
 
 wp.set_module_options({"enable_backward": False})
@@ -15,26 +14,31 @@ wp.set_module_options({"enable_backward": False})
 
 @wp.kernel
 def velocity_and_pressure_gradients(
-    sites: wp.array(dtype=Site),
+    X: wp.array(dtype=wp.vec3d),
+    V: wp.array(dtype=wp.float64),
     L: wp.array(dtype=wp.mat33d),
     neighbours: wp.array2d(dtype=wp.int32),
     count: wp.array(dtype=wp.int32),
     planes: MirrorPlanes,
     h: wp.float64,
+    v: wp.array(dtype=wp.vec3d),
+    p: wp.array(dtype=wp.float64),
     grad_v: wp.array(dtype=wp.mat33d),
     grad_p: wp.array(dtype=wp.vec3d),
 ):
-    """grad v [1/s] and grad p [Pa/m] in the reference configuration of the step (sites: X, V, v, p)."""
+    """grad v [1/s] and grad p [Pa/m] in the reference configuration of the step."""
     a = wp.tid()
-    sa = sites[a]
+    xa = X[a]
+    va = v[a]
+    pa = p[a]
     La = L[a]
     gv = wp.mat33d()
     gp = wp.vec3d()
     for k in range(count[a]):
         e = neighbours[a, k]
-        sb = sites[neighbour_index(e)]
-        gw = sb.V * (La * wendland_c2_grad(sa.X - image_point(e, a, sb.X, planes), h))
-        gv += wp.outer(image_velocity(e, a, sb.v, planes) - sa.v, gw)
-        gp += (sb.p - sa.p) * gw
+        b = neighbour_index(e)
+        gw = V[b] * (La * wendland_c2_grad(xa - image_point(e, a, X[b], planes), h))
+        gv += wp.outer(image_velocity(e, a, v[b], planes) - va, gw)
+        gp += (p[b] - pa) * gw
     grad_v[a] = gv
     grad_p[a] = gp

@@ -38,7 +38,6 @@ from kernels import (
     integrate,
     mirror,
     neighbours,
-    records,
     reduce,
 )
 from warp_sph.dies import MeshDie
@@ -70,13 +69,13 @@ def estimate_device_bytes(n: int, capacity: int, n_dies: int = 0, candidate_capa
 
     Per particle: every ParticleState array (counted from the dataclass itself, float64), one vec3
     force per die, the neighbour list (K int32) and its count, the Tresca scratch, output scratch
-    (2 float64), the hash grid (4 int32) and the two neighbour records (64 + 256 bytes); with a Verlet skin the
-    candidate list (``candidate_capacity`` int32), its count, the positions it was built at and the displacement
-    scratch; plus a 5% margin for the allocator's rounding.
+    (2 float64) and the hash grid (4 int32); with a Verlet skin the candidate list (``candidate_capacity``
+    int32), its count, the positions it was built at and the displacement scratch; plus a 5% margin for the
+    allocator's rounding.
     """
     one = ParticleState.create(np.zeros((1, 3)), np.ones(1), 1.0, np.zeros((1, 3)), "cpu")
     state = sum(a.capacity for a in one.numpy_arrays())
-    per_particle = state + n_dies * 24 + 4 * capacity + 4 + 8 + 2 * 8 + 4 * 4 + 64 + 256
+    per_particle = state + n_dies * 24 + 4 * capacity + 4 + 8 + 2 * 8 + 4 * 4
     if candidate_capacity:
         per_particle += 4 * candidate_capacity + 4 + 24 + 8
     return int(1.05 * n * per_particle) + 1024 * (8 + 24 * 4 + 72)
@@ -206,9 +205,6 @@ class Simulation:
         self.die_force = [wp.zeros(self.n, dtype=wp.vec3d, device=d) for _ in scene.dies]
         self._ghost_force = {side: wp.zeros(self.n, dtype=wp.vec3d, device=d) for side in ("lo", "hi")}
         self._ghost_power = wp.zeros(self.n, dtype=wp.float64, device=d)
-        # what a stage's neighbour passes gather, packed (kernels/records.py); rewritten every stage
-        self._sites = wp.zeros(self.n, dtype=records.Site, device=d)
-        self._flux_sites = wp.zeros(self.n, dtype=records.FluxSite, device=d)
         self.contact_gap = 0.5 * body.dx
         self._tresca_cap = wp.zeros(self.n, dtype=wp.float64, device=d)
         self._die_structs = [self._die_struct(die) for die in scene.dies]
@@ -826,12 +822,10 @@ class Simulation:
 
     def _gradients(self) -> None:
         s = self.state
-        d = self.device
-        wp.launch(records.pack_sites, dim=self.n, inputs=[s.X, s.V, s.v, s.p], outputs=[self._sites], device=d)
         wp.launch(
             gradients.velocity_and_pressure_gradients,
             dim=self.n,
-            inputs=[self._sites, s.L, self.neighbours, self.count, self.mirror_planes, self.h],
+            inputs=[s.X, s.V, s.L, self.neighbours, self.count, self.mirror_planes, self.h, s.v, s.p],
             outputs=[s.grad_v, s.grad_p],
             device=self.device,
         )
@@ -839,17 +833,10 @@ class Simulation:
     def _rates(self) -> None:
         s = self.state
         wp.launch(
-            records.pack_flux_sites,
-            dim=self.n,
-            inputs=[s.L, s.PL, s.grad_v, s.grad_p, s.J],
-            outputs=[self._flux_sites],
-            device=self.device,
-        )
-        wp.launch(
             fluxes.conservation_rates,
             dim=self.n,
-            inputs=[self._sites, self._flux_sites, self.neighbours, self.count, self.mirror_planes, self.h, self.waves,
-                    self.stab, s.f, s.h],
+            inputs=[s.X, s.V, s.J, s.L, self.neighbours, self.count, self.mirror_planes, self.h, self.waves, self.stab,
+                    s.v, s.PL, s.p, s.grad_v, s.grad_p, s.f, s.h],
             outputs=[s.force, s.upwind_force, s.dh_dt, s.dj_dt, s.dissipation_rate,
                      self._ghost_force["lo"], self._ghost_force["hi"], self._ghost_power],
             device=self.device,
