@@ -20,7 +20,8 @@ difference of each state array and whether the two are bitwise identical (issue 
 optimised: issue 7's identity check with every lever on. A shuffled elasto-plastic block (--particles, default
 32 768, random velocity of 20 m/s so that it yields) stepped 60 times plainly (no graph, no skin, the particles kept
 in their order) and optimised (graph replay, Verlet skin 0.3 dx, Z-order re-sort every 20 steps); prints the largest
-difference of each output field (body order) relative to the field's largest magnitude (issue 7: 1e-12).
+difference of each output field (body order) relative to the field's largest magnitude (issue 7: 1e-12 on the
+state's fields; the displacement is printed beside them).
 
 memory: asks for a block larger than the free device memory and prints the refusal (which must
 name how many particles fit), then allocates a block of 80% of that figure to show it does fit.
@@ -149,9 +150,15 @@ def optimised(args: argparse.Namespace) -> None:
         b = out["optimised"][name]
         scale = max(float(np.max(np.abs(a))), 1e-300)
         worst[name] = float(np.max(np.abs(a - b))) / scale
-    print(json.dumps({"device": args.device, "particles": int(a.shape[0]), "steps": 60,
-                      "max_peeq": float(out["plain"]["peeq"].max()), "max_rel_difference": max(worst.values()),
-                      "within_1e-12": max(worst.values()) <= 1e-12, "per_field": worst}))  # fmt: skip
+    # the criterion on the state's fields, as in the CPU test; the displacement x - X0, a difference of two positions
+    # far larger than it, is reported beside them (its round-off is the positions', not its own size's)
+    state = ("position", "velocity", "pressure", "von_mises", "peeq", "J")
+    u = out["plain"]["displacement"]
+    print(json.dumps({"device": args.device, "particles": int(u.shape[0]), "steps": 60,
+                      "max_peeq": float(out["plain"]["peeq"].max()), "max_displacement_m": float(np.abs(u).max()),
+                      "max_position_m": float(np.abs(out["plain"]["position"]).max()),
+                      "max_rel_difference": max(worst[k] for k in state),
+                      "within_1e-12": max(worst[k] for k in state) <= 1e-12, "per_field": worst}))  # fmt: skip
 
 
 def memory(args: argparse.Namespace) -> None:
