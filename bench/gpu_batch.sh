@@ -234,8 +234,8 @@ W)  # session 9: what issues 5, 7 and 3 still lack, most needed first, resumable
     # dx = 0.5 mm with the P-30 floor through its stroke, the plate at dx = 1 mm through its stroke (timed), the
     # necking bar at r0/32, time scale 10 (history only)
   resumable
-  [ -f $d/optimised.json ] || timeout 90 python validation/gpu_checks.py optimised --device cuda:0 --particles 100000 \
-    2>&1 | q > $d/optimised.json
+  # (its first call, session 9, also ran `validation/gpu_checks.py optimised --particles 100000` and the neighbour-records
+  # benchmark of PERFORMANCE.md, commit dd7882c)
   run1 hub_dx5e-4_floor0.5 python scenes/complex_die_forging.py --device cuda:0 --dx 5e-4 --time-scale 100 --ghost-dies \
     --cfl-floor 0.5 --no-snapshots
   run1 plate_dx1_mu0.1 python scenes/plate_forging.py --device cuda:0 --dx 1e-3 --time-scale 100 --mu 0.1
