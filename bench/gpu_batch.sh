@@ -242,6 +242,19 @@ W)  # session 9: what issues 5, 7 and 3 still lack, most needed first, resumable
   run1 necking_n32_ts10 python scenes/necking_bar.py --device cuda:0 --dx $(python -c "print(6.413e-3/32)") --time-scale 10
   tail -n 3 $d/*.log > "$OUT/tails.txt"
   (cd $d && tar czf "$OUT/runs.tgz" --exclude='checkpoint.npz' --exclude='*.png' *) ;;
+X)  # session 9, a short call: the flux pass with the reflected tensors applied to vectors (image_tensor_times) against
+    # the code before (carried as .gpu/base/base.tgz, the same card, the same call), 1e6 block, Z-order, skin 0.3 dx;
+    # then the block at 1e5 and 4e6 particles, then the hub at dx = 0.5 mm for what is left
+  base=/tmp/wsph/base; rm -rf $base; mkdir -p $base; [ -f .gpu/base/base.tgz ] && tar xzf .gpu/base/base.tgz -C $base
+  for b in $base/bench/bench_elastic.py bench/bench_elastic.py; do
+    timeout 80 python $b --device cuda:0 --plastic --sizes 1000000 --morton --skin 0.3 --warmup 10 --steps 30 \
+      --csv "$OUT/bench_x.csv" 2>&1 | q | tee -a "$OUT/bench_x.log"; done
+  timeout 120 python bench/bench_elastic.py --device cuda:0 --plastic --sizes 100000 4000000 --morton --skin 0.3 \
+    --warmup 10 --steps 30 --csv "$OUT/bench_x.csv" 2>&1 | q | tee -a "$OUT/bench_x.log"
+  left=$((${BUDGET:-300} - SECONDS)); [ $left -gt 30 ] && timeout $left python scenes/complex_die_forging.py \
+    --device cuda:0 --dx 5e-4 --time-scale 100 --ghost-dies --cfl-floor 0.5 --no-snapshots --frames 0 --quiet \
+    --history-every 50 --out "$OUT/hub_dx0.5" > "$OUT/hub.log" 2>&1
+  rm -f "$OUT"/*/checkpoint.npz ;;
 U)  # session 8, a short call: the die scenes' step profiled (hub dx 0.5 mm, plate dx 1 mm), the Verlet skin on the
     # benchmark block, then the plate at dx = 1 mm for what is left (ms/step over its first part of the stroke)
   hub_profile 150 --cprofile
