@@ -17,7 +17,7 @@ from kernels.mirror import (
     die_crossing,
     die_velocity,
     image_point,
-    image_tensor_times,
+    image_tensor,
     image_vector,
     image_velocity,
     neighbour_index,
@@ -115,14 +115,15 @@ def conservation_rates(
         dX = image_point(e, a, X[b], planes) - xa
         gw = wendland_c2_grad(-dX, h_smooth)
         VV = Va * V[b]
-        pair = VV * (PLa * gw + image_tensor_times(e, a, PL[b], gw, planes))
+        Lb = image_tensor(e, a, L[b], planes)
+        pair = VV * ((PLa + image_tensor(e, a, PL[b], planes)) * gw)
         central += pair
         pair_up = wp.vec3d()
         if stab.momentum != 0 or stab.volume != 0:
-            gs_norm = VV * wp.length(La * gw + image_tensor_times(e, a, L[b], gw, planes))
+            gs_norm = VV * wp.length((La + Lb) * gw)
             rho_ave = wp.float64(0.5) * (rho_a + waves.rho0 / J_n[b])
             if stab.momentum != 0:
-                vb = image_velocity(e, a, v[b], planes) - half_lin * image_tensor_times(e, a, grad_v[b], dX, planes)
+                vb = image_velocity(e, a, v[b], planes) - half_lin * (image_tensor(e, a, grad_v[b], planes) * dX)
                 jump = vb - (va + half_lin * (Ga * dX))
                 pair_up = momentum_dissipation(gs_norm, rho_ave, wp.normalize(dX), jump, waves)
                 upwind += pair_up

@@ -74,6 +74,12 @@ def reflect_across(x: wp.vec3d, c: wp.vec3d, n: wp.vec3d) -> wp.vec3d:
 
 
 @wp.func
+def householder(n: wp.vec3d) -> wp.mat33d:
+    """R = I - 2 n n^T (a reflection: R = R^T = R^-1)."""
+    return wp.identity(3, dtype=wp.float64) - wp.float64(2.0) * wp.outer(n, n)
+
+
+@wp.func
 def die_crossing(entry: wp.int32, a: wp.int32, planes: MirrorPlanes) -> wp.int32:
     """2 if the entry's image crosses an upper ghost-die plane (or ghost mesh die 1), 1 a lower one (or ghost
     mesh die 0), 0 none."""
@@ -183,17 +189,11 @@ def image_vector(entry: wp.int32, a: wp.int32, g: wp.vec3d, planes: MirrorPlanes
 
 
 @wp.func
-def image_tensor_times(entry: wp.int32, a: wp.int32, A: wp.mat33d, w: wp.vec3d, planes: MirrorPlanes) -> wp.vec3d:
-    """The reflected tensor R_a S A S R_a, S = diag(s) (R_a = I without a ghost mesh die), applied to w:
-    R_a S (A (S R_a w)), without forming the reflected tensor (three values live instead of nine)."""
+def image_tensor(entry: wp.int32, a: wp.int32, A: wp.mat33d, planes: MirrorPlanes) -> wp.mat33d:
+    """Reflected tensor R_a S A S R_a, S = diag(s) (R_a = I without a ghost mesh die)."""
     s = image_signs(entry)
-    die = is_die_image(entry)
-    n = wp.vec3d()
-    u = w
-    if die:
-        n = planes.die_normal[a]
-        u = u - wp.float64(2.0) * wp.dot(u, n) * n
-    y = wp.cw_mul(s, A * wp.cw_mul(s, u))
-    if die:
-        y = y - wp.float64(2.0) * wp.dot(y, n) * n
-    return y
+    B = wp.cw_mul(A, wp.outer(s, s))
+    if is_die_image(entry):
+        R = householder(planes.die_normal[a])
+        B = R * B * R
+    return B
