@@ -237,7 +237,7 @@ W)  # session 9: what issues 5, 7 and 3 still lack, most needed first, resumable
   # (its first call, session 9, also ran `validation/gpu_checks.py optimised --particles 100000` and the neighbour-records
   # benchmark of PERFORMANCE.md, commit dd7882c)
   run1 hub_dx5e-4_floor0.5 python scenes/complex_die_forging.py --device cuda:0 --dx 5e-4 --time-scale 100 --ghost-dies \
-    --cfl-floor 0.5 --no-snapshots --history-every 50  # a row: 0.16 s of host work here (gauges)
+    --cfl-floor 0.5 --no-snapshots --history-every 50  # fewer rows: each one synchronises
   run1 plate_dx1_mu0.1 python scenes/plate_forging.py --device cuda:0 --dx 1e-3 --time-scale 100 --mu 0.1
   run1 necking_n32_ts10 python scenes/necking_bar.py --device cuda:0 --dx $(python -c "print(6.413e-3/32)") --time-scale 10
   tail -n 3 $d/*.log > "$OUT/tails.txt"
