@@ -48,6 +48,12 @@ def test_resume_equals_uninterrupted(tmp_path):
     for c in COLS:
         np.testing.assert_array_equal(a[c], b[c], err_msg=c)
     assert a["plastic_work"][-1] > 0 and a["external_work"][-1] > 0
+    with np.load(full / "checkpoint.npz") as c, np.load(part / "checkpoint.npz") as d:
+        assert sorted(c.files) == sorted(d.files)
+        assert "state_F" in c.files and "state_PL" not in c.files, "the committed state, without the scratch"
+        for k in c.files:
+            if k != "meta":
+                np.testing.assert_array_equal(c[k], d[k], err_msg=f"final {k} differs after the resume")
 
 
 def test_resume_from_another_scene_is_refused(tmp_path):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, fields
+from typing import ClassVar
 
 import numpy as np
 import warp as wp
@@ -70,6 +71,13 @@ class ParticleState:
     dissipation_rate: wp.array
     reaction: wp.array
 
+    #: Recomputed in every step before they are read (the correction matrix, its condition number and the nearest
+    #: distances by the neighbour update, the rest by the stage passes): a checkpoint leaves them out.
+    SCRATCH: ClassVar[tuple[str, ...]] = (
+        "L", "cond", "min_distance", "P", "PL", "p", "grad_v", "grad_p", "force", "upwind_force", "dh_dt", "dj_dt",
+        "dissipation_rate",
+    )  # fmt: skip
+
     @classmethod
     def create(
         cls, positions: np.ndarray, volumes: np.ndarray, rho0: float, velocity: np.ndarray, device: str
@@ -111,6 +119,10 @@ class ParticleState:
     def numpy(self) -> dict[str, np.ndarray]:
         """Host copies of every array (copies: on the CPU device ``.numpy()`` is a view)."""
         return {f.name: getattr(self, f.name).numpy().copy() for f in fields(self)}
+
+    def committed(self) -> dict[str, np.ndarray]:
+        """Host copies of the arrays a run needs to continue: every array but :attr:`SCRATCH`."""
+        return {f.name: getattr(self, f.name).numpy().copy() for f in fields(self) if f.name not in self.SCRATCH}
 
     def load(self, arrays: dict[str, np.ndarray]) -> None:
         """Overwrite the arrays from host copies (e.g. a checkpoint)."""

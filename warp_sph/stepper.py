@@ -1081,8 +1081,9 @@ class Simulation:
 
     # ------------------------------------------------------------------ checkpoints
     def snapshot(self) -> dict[str, object]:
-        """A host copy of the complete state (arrays and metadata), e.g. the last state known to be good."""
-        arrays = {f"state_{k}": self._original(v) for k, v in self.state.numpy().items()}  # the body's order
+        """A host copy of the state a run continues from (arrays and metadata; no per-step scratch), e.g. the last
+        state known to be good."""
+        arrays = {f"state_{k}": self._original(v) for k, v in self.state.committed().items()}  # the body's order
         for k, f in enumerate(self.die_force):
             arrays[f"die_force_{k}"] = self._original(f.numpy().copy())
         if self._order is not None:
@@ -1099,7 +1100,7 @@ class Simulation:
         return {"meta": meta, "arrays": arrays}
 
     def checkpoint(self, path: str | Path, snapshot: dict[str, object] | None = None) -> None:
-        """Write the complete state (or an earlier ``snapshot()``) atomically to ``path`` (.npz):
+        """Write the state (or an earlier ``snapshot()``) atomically to ``path`` (.npz):
         a temporary file, then a rename, so that a crash never leaves a broken checkpoint."""
         import io as _io
 
