@@ -50,7 +50,7 @@ def test_resume_equals_uninterrupted(tmp_path):
     assert a["plastic_work"][-1] > 0 and a["external_work"][-1] > 0
     with np.load(full / "checkpoint.npz") as c, np.load(part / "checkpoint.npz") as d:
         assert sorted(c.files) == sorted(d.files)
-        assert "state_F" in c.files and "state_PL" not in c.files, "the committed state, without the scratch"
+        assert "state_F" in c.files and "state_PL" not in c.files and "state_x" not in c.files, "no scratch, no stages"
         for k in c.files:
             if k != "meta":
                 np.testing.assert_array_equal(c[k], d[k], err_msg=f"final {k} differs after the resume")

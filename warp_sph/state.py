@@ -77,6 +77,9 @@ class ParticleState:
         "L", "cond", "min_distance", "P", "PL", "p", "grad_v", "grad_p", "force", "upwind_force", "dh_dt", "dj_dt",
         "dissipation_rate",
     )  # fmt: skip
+    #: Between steps the stage values equal their values at t_n (``commit_step`` copies them): a checkpoint keeps the
+    #: latter only and :meth:`load` restores the former from them.
+    STAGE_AT_STEP: ClassVar[dict[str, str]] = {"x": "x_n", "v": "v_n", "f": "f_n", "h": "h_n", "j": "j_n"}
 
     @classmethod
     def create(
@@ -121,11 +124,17 @@ class ParticleState:
         return {f.name: getattr(self, f.name).numpy().copy() for f in fields(self)}
 
     def committed(self) -> dict[str, np.ndarray]:
-        """Host copies of the arrays a run needs to continue: every array but :attr:`SCRATCH`."""
-        return {f.name: getattr(self, f.name).numpy().copy() for f in fields(self) if f.name not in self.SCRATCH}
+        """Host copies of the arrays a run needs to continue between steps: every array but :attr:`SCRATCH` and the
+        stage values (:attr:`STAGE_AT_STEP`)."""
+        skip = (*self.SCRATCH, *self.STAGE_AT_STEP)
+        return {f.name: getattr(self, f.name).numpy().copy() for f in fields(self) if f.name not in skip}
 
     def load(self, arrays: dict[str, np.ndarray]) -> None:
-        """Overwrite the arrays from host copies (e.g. a checkpoint)."""
+        """Overwrite the arrays from host copies (e.g. a checkpoint); a stage value it lacks is set to its value at
+        t_n (:attr:`STAGE_AT_STEP`)."""
         for f in fields(self):
             if f.name in arrays:
                 getattr(self, f.name).assign(arrays[f.name])
+        for stage, at_step in self.STAGE_AT_STEP.items():
+            if stage not in arrays:
+                wp.copy(getattr(self, stage), getattr(self, at_step))

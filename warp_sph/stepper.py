@@ -1081,8 +1081,8 @@ class Simulation:
 
     # ------------------------------------------------------------------ checkpoints
     def snapshot(self) -> dict[str, object]:
-        """A host copy of the state a run continues from (arrays and metadata; no per-step scratch), e.g. the last
-        state known to be good."""
+        """A host copy of the state a run continues from (arrays and metadata; no per-step scratch or stage values),
+        e.g. the last state known to be good."""
         arrays = {f"state_{k}": self._original(v) for k, v in self.state.committed().items()}  # the body's order
         for k, f in enumerate(self.die_force):
             arrays[f"die_force_{k}"] = self._original(f.numpy().copy())
