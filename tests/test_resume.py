@@ -8,6 +8,7 @@ from warp_sph.dies import FlatDie
 from warp_sph.errors import InputError
 from warp_sph.io import read_history
 from warp_sph.runner import run_scene
+from warp_sph.state import ParticleState
 
 COLS = ["step", "time", "die_force", "external_work", "kinetic_energy", "plastic_work"]
 
@@ -60,3 +61,15 @@ def test_resume_from_another_scene_is_refused(tmp_path):
     run_scene(make_sim(), tmp_path, 1e-6, row, COLS, frames=0, quiet=True)
     with pytest.raises(InputError, match="not 'other'"):
         make_sim("other").restore(tmp_path / "checkpoint.npz")
+
+
+def test_stage_values_equal_their_values_at_t_n_between_steps():
+    """What lets a checkpoint leave the stage values out (ParticleState.STAGE_AT_STEP): after every step, with dies,
+    friction, symmetry planes and plastic flow, x, v, f, h, j are bitwise their values at t_n."""
+    sim = make_sim()
+    for _ in range(30):
+        sim.step()
+        a = sim.state.numpy()
+        for stage, at_step in ParticleState.STAGE_AT_STEP.items():
+            np.testing.assert_array_equal(a[stage], a[at_step], err_msg=f"step {sim.step_count}: {stage}")
+    assert a["e_p"].max() > 0, "the press must have yielded"
