@@ -41,7 +41,7 @@ def test_instability_stops_with_step_time_and_particle(copper):
 def test_memory_estimate_covers_the_allocations(copper):
     body = ws.box((0, 0, 0), (6e-3, 5e-3, 4e-3), 1e-3)
     sim = ws.Simulation(ws.Scene(body, copper))
-    allocated = sum(getattr(sim.state, f).capacity for f in sim.state.__dataclass_fields__)
+    allocated = sum(a.capacity for a in sim.state.numpy_arrays())
     allocated += sim.neighbours.capacity + sim.count.capacity
     estimate = ws.stepper.estimate_device_bytes(sim.n, sim.capacity)
     assert allocated <= estimate < 1.3 * allocated + 200_000
