@@ -113,6 +113,11 @@ def determinism(args: argparse.Namespace) -> None:
     print(json.dumps({"device": args.device, "digests": digests, "bitwise_identical": digests[0] == digests[1]}))
 
 
+def relative_differences(a: dict[str, np.ndarray], b: dict[str, np.ndarray]) -> dict[str, float]:
+    """Per array: the largest |a - b| over the largest |a| (0 where a is all zero and b equals it)."""
+    return {k: float(np.max(np.abs(a[k] - b[k]))) / max(float(np.max(np.abs(a[k]))), 1e-300) for k in a}
+
+
 def graph(args: argparse.Namespace) -> None:
     sys.path.insert(0, str(ROOT / "bench"))
     from bench_elastic import block_scene
@@ -122,11 +127,7 @@ def graph(args: argparse.Namespace) -> None:
         sim = ws.Simulation(block_scene(args.particles, plastic=True), ws.SolverSettings(device=args.device, graph=g))
         sim.run(steps=50)
         states[g] = sim.state.numpy()
-    worst = {}
-    for name, a in states[False].items():
-        b = states[True][name]
-        scale = max(float(np.max(np.abs(a))), 1e-300)
-        worst[name] = float(np.max(np.abs(a - b))) / scale
+    worst = relative_differences(states[False], states[True])
     identical = all(np.array_equal(states[False][k], states[True][k]) for k in states[False])
     print(json.dumps({"device": args.device, "bitwise_identical": identical, "max_rel_difference": max(worst.values()),
                       "per_array": worst}))  # fmt: skip
@@ -145,11 +146,7 @@ def optimised(args: argparse.Namespace) -> None:
         sim = ws.Simulation(scene, settings)
         sim.run(steps=60)
         out[tag] = sim.fields()
-    worst = {}
-    for name, a in out["plain"].items():
-        b = out["optimised"][name]
-        scale = max(float(np.max(np.abs(a))), 1e-300)
-        worst[name] = float(np.max(np.abs(a - b))) / scale
+    worst = relative_differences(out["plain"], out["optimised"])
     # the criterion on the state's fields, as in the CPU test; the displacement x - X0, a difference of two positions
     # far larger than it, is reported beside them (its round-off is the positions', not its own size's)
     state = ("position", "velocity", "pressure", "von_mises", "peeq", "J")
