@@ -242,7 +242,8 @@ W)  # session 9: what issues 5, 7 and 3 still lack, most needed first, resumable
   run1 necking_n32_ts10 python scenes/necking_bar.py --device cuda:0 --dx $(python -c "print(6.413e-3/32)") --time-scale 10
   tail -n 3 $d/*.log > "$OUT/tails.txt"
   (cd $d && tar czf "$OUT/runs.tgz" --exclude='checkpoint.npz' --exclude='*.png' *) ;;
-X)  # session 9, a short call: the flux pass with the reflected tensors applied to vectors (image_tensor_times) against
+X)  # session 9, a short call (first `git cherry-pick -n 5268ed6 && git checkout HEAD -- docs bench`: the lever was
+    # reverted unmeasured): the flux pass with the reflected tensors applied to vectors (image_tensor_times) against
     # the code before (carried as .gpu/base/base.tgz, the same card, the same call), 1e6 block, Z-order, skin 0.3 dx;
     # then the block at 1e5 and 4e6 particles, then the hub at dx = 0.5 mm for what is left
   base=/tmp/wsph/base; rm -rf $base; mkdir -p $base; [ -f .gpu/base/base.tgz ] && tar xzf .gpu/base/base.tgz -C $base
