@@ -236,12 +236,26 @@ W)  # session 9: what issues 5, 7 and 3 still lack, most needed first, resumable
   resumable
   # (its first call, session 9, also ran `validation/gpu_checks.py optimised --particles 100000` and the neighbour-records
   # benchmark of PERFORMANCE.md, commit dd7882c)
+  # (session 10: LANES, default 1, is --neighbour-lanes of the three runs)
   run1 hub_dx5e-4_floor0.5 python scenes/complex_die_forging.py --device cuda:0 --dx 5e-4 --time-scale 100 --ghost-dies \
-    --cfl-floor 0.5 --no-snapshots --history-every 50  # fewer rows: each one synchronises
-  run1 plate_dx1_mu0.1 python scenes/plate_forging.py --device cuda:0 --dx 1e-3 --time-scale 100 --mu 0.1
-  run1 necking_n32_ts10 python scenes/necking_bar.py --device cuda:0 --dx $(python -c "print(6.413e-3/32)") --time-scale 10
+    --cfl-floor 0.5 --no-snapshots --history-every 50 --neighbour-lanes ${LANES:-1}  # fewer rows: each one synchronises
+  run1 plate_dx1_mu0.1 python scenes/plate_forging.py --device cuda:0 --dx 1e-3 --time-scale 100 --mu 0.1 \
+    --neighbour-lanes ${LANES:-1}
+  run1 necking_n32_ts10 python scenes/necking_bar.py --device cuda:0 --dx $(python -c "print(6.413e-3/32)") --time-scale 10 \
+    --neighbour-lanes ${LANES:-1}
   tail -n 3 $d/*.log > "$OUT/tails.txt"
   (cd $d && tar czf "$OUT/runs.tgz" --exclude='checkpoint.npz' --exclude='*.png' *) ;;
+Y)  # session 10: a block of lanes per particle in the neighbour passes (prediction in PERFORMANCE.md) on the 1e6
+    # block, the identity check with lanes, then batch W (hub dx 0.5 mm, plate dx 1 mm, necking r0/32) with the
+    # faster setting (LANES) for the rest of BUDGET
+  timeout 150 python bench/bench_elastic.py --device cuda:0 --plastic --sizes 1000000 --morton --skin 0.3 --warmup 10 \
+    --steps 30 --lanes 1 32 64 --csv "$OUT/bench_y.csv" 2>&1 | q | tee -a "$OUT/bench_y.log"
+  timeout 60 python validation/gpu_checks.py optimised --device cuda:0 --particles 100000 --lanes 32 2>&1 | q \
+    | tee "$OUT/gpu_check_lanes32.json"
+  LANES=$(python -c "import csv,sys; r=list(csv.DictReader(open(sys.argv[1]))); b=min(r, key=lambda x: float(x['ms_per_step']))
+print(b['order'].split('lanes')[1] if 'lanes' in b['order'] else 1)" "$OUT/bench_y.csv" 2>/dev/null || echo 1)
+  echo "lanes for the scenes: $LANES" | tee "$OUT/lanes.txt"
+  LANES=$LANES BUDGET=$((${BUDGET:-540} - SECONDS)) bash "$0" W ;;
 X)  # session 9, a short call (first `git cherry-pick -n 5268ed6 && git checkout HEAD -- docs bench`: the lever was
     # reverted unmeasured): the flux pass with the reflected tensors applied to vectors (image_tensor_times) against
     # the code before (carried as .gpu/base/base.tgz, the same card, the same call), 1e6 block, Z-order, skin 0.3 dx;
