@@ -248,8 +248,8 @@ W)  # session 9: what issues 5, 7 and 3 still lack, most needed first, resumable
 Y)  # session 10: a block of lanes per particle in the neighbour passes (prediction in PERFORMANCE.md) on the 1e6
     # block, the identity check with lanes, then batch W (hub dx 0.5 mm, plate dx 1 mm, necking r0/32) with the
     # faster setting (LANES) for the rest of BUDGET
-  timeout 150 python bench/bench_elastic.py --device cuda:0 --plastic --sizes 1000000 --morton --skin 0.3 --warmup 10 \
-    --steps 30 --lanes 1 32 64 --csv "$OUT/bench_y.csv" 2>&1 | q | tee -a "$OUT/bench_y.log"
+  timeout 110 python bench/bench_elastic.py --device cuda:0 --plastic --sizes 1000000 --morton --skin 0.3 --warmup 10 \
+    --steps 30 --lanes 1 32 --csv "$OUT/bench_y.csv" 2>&1 | q | tee -a "$OUT/bench_y.log"
   timeout 60 python validation/gpu_checks.py optimised --device cuda:0 --particles 100000 --lanes 32 2>&1 | q \
     | tee "$OUT/gpu_check_lanes32.json"
   LANES=$(python -c "import csv,sys; r=list(csv.DictReader(open(sys.argv[1]))); b=min(r, key=lambda x: float(x['ms_per_step']))
