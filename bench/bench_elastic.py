@@ -55,11 +55,9 @@ def bench(
     skin: float = 0.0,
     morton: bool = False,
     reorder: int = 0,
-    lanes: int = 1,
 ) -> dict:
     scene = block_scene(n_target, plastic, shuffle, morton)
-    settings = ws.SolverSettings(device=device, graph=graph, verlet_skin=skin, reorder_interval=reorder,
-                                 neighbour_lanes=lanes)  # fmt: skip
+    settings = ws.SolverSettings(device=device, graph=graph, verlet_skin=skin, reorder_interval=reorder)
     sim = ws.Simulation(scene, settings)
     sim.run(steps=warmup)
     wp.synchronize_device(device)
@@ -82,8 +80,7 @@ def bench(
         "graph": graph,
         "order": ("shuffled" if shuffle else "lattice")
         + ("+morton" if morton else "")
-        + (f"+reorder{reorder}" if reorder else "")
-        + (f"+lanes{lanes}" if lanes > 1 else ""),
+        + (f"+reorder{reorder}" if reorder else ""),
         "verlet_skin": skin,
         "candidate_builds": sim.candidate_builds,
         "particles": sim.n,
@@ -116,18 +113,11 @@ def main() -> None:
         help="re-sort the rows every this many steps (SolverSettings.reorder_interval); with --warmup N+1 and "
         "--steps < N the timed steps follow one re-sort and include none",
     )
-    ap.add_argument(
-        "--lanes",
-        type=int,
-        nargs="+",
-        default=[1],
-        help="threads per particle in the neighbour passes (SolverSettings.neighbour_lanes), one run each",
-    )
     ap.add_argument("--csv", type=Path, default=None, help="append the rows to this CSV file")
     args = ap.parse_args()
     wp.config.quiet = True
     rows = []
-    for n, lanes in [(n, k) for n in args.sizes for k in args.lanes]:
+    for n in args.sizes:
         r = bench(
             args.device,
             n,
@@ -139,7 +129,6 @@ def main() -> None:
             skin=args.skin,
             morton=args.morton,
             reorder=args.reorder_every,
-            lanes=lanes,
         )
         print(json.dumps(r), flush=True)
         rows.append(r)

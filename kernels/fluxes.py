@@ -10,8 +10,6 @@ With gw = grad w_b(X_a) and the pair vectors of P-22 kept implicit,
 with linear reconstruction U^L = U_a + 1/2 (grad U)_a (X_b - X_a), U^R = U_b - 1/2 (grad U)_b (X_b - X_a).
 """
 
-import functools
-
 import warp as wp
 
 from kernels.mirror import (
@@ -24,7 +22,6 @@ from kernels.mirror import (
     image_velocity,
     neighbour_index,
 )
-from kernels.reduce import block_sum
 from kernels.sph import wendland_c2_grad
 from kernels.tensor import tensor_cross
 
@@ -58,24 +55,8 @@ def momentum_dissipation(
     return (wp.float64(0.5) * rho_ave * gs_norm) * (waves.cp * normal + waves.cs * (jump - normal))
 
 
-@wp.struct
-class FluxSums:
-    """Particle a's sums over its neighbours in the flux pass: central and upwind force [N], the upwind volume
-    rate sum S^j (p^R - p^L) [m^3/s], the force of the lower and upper die's images [N] and their power [W]."""
-
-    central: wp.vec3d
-    upwind: wp.vec3d
-    volume: wp.float64
-    ghost_lo: wp.vec3d
-    ghost_hi: wp.vec3d
-    ghost_power: wp.float64
-
-
-@wp.func
-def flux_sums(
-    a: wp.int32,
-    first: wp.int32,
-    stride: wp.int32,
+@wp.kernel
+def conservation_rates(
     X: wp.array(dtype=wp.vec3d),
     V: wp.array(dtype=wp.float64),
     J_n: wp.array(dtype=wp.float64),
@@ -91,8 +72,27 @@ def flux_sums(
     p: wp.array(dtype=wp.float64),
     grad_v: wp.array(dtype=wp.mat33d),
     grad_p: wp.array(dtype=wp.vec3d),
-) -> FluxSums:
-    """The pair terms of a summed over its neighbours first, first + stride, ... (P-18..26, D^p, D^j)."""
+    f: wp.array(dtype=wp.mat33d),
+    h: wp.array(dtype=wp.mat33d),
+    force: wp.array(dtype=wp.vec3d),
+    upwind_force: wp.array(dtype=wp.vec3d),
+    dh_dt: wp.array(dtype=wp.mat33d),
+    dj_dt: wp.array(dtype=wp.float64),
+    dissipation_rate: wp.array(dtype=wp.float64),
+    ghost_force_lo: wp.array(dtype=wp.vec3d),
+    ghost_force_hi: wp.array(dtype=wp.vec3d),
+    ghost_power: wp.array(dtype=wp.float64),
+):
+    """Force on a [N] (central + D^p), its upwind part, dh/dt [1/s], dj/dt [1/s], and the rate [W]
+    at which the upwind terms take energy from particle a: -(D^p . v_a) - p_a V_a (dj/dt)_upwind
+    (p_a = dU/dJ, so the second part is minus the rate of stored energy the D^j term causes);
+    summed over the particles both parts are sums of squared jumps, so non-negative.
+
+    Ghost dies (flat: mirror planes flagged in ``planes.dies``; mesh: die images): ghost_force_lo/hi[a] the
+    force [N] of the lower/upper die on a (the pair terms with images across it, central + upwind), ghost_power[a] the
+    power [W] of the dies on a, central ghost force . die velocity (the upwind part of the die's power is
+    in the dissipation rate, which sums -D . v_a over the ghost pairs too)."""
+    a = wp.tid()
     xa = X[a]
     Va = V[a]
     La = L[a]
@@ -103,8 +103,13 @@ def flux_sums(
     gpa = grad_p[a]
     rho_a = waves.rho0 / J_n[a]
     half_lin = wp.float64(0.5) * stab.linear
-    s = FluxSums()
-    for k in range(first, count[a], stride):
+    central = wp.vec3d()
+    upwind = wp.vec3d()
+    vol = wp.float64(0.0)
+    g_lo = wp.vec3d()
+    g_hi = wp.vec3d()
+    power = wp.float64(0.0)
+    for k in range(count[a]):
         e = neighbours[a, k]
         b = neighbour_index(e)
         dX = image_point(e, a, X[b], planes) - xa
@@ -112,7 +117,7 @@ def flux_sums(
         VV = Va * V[b]
         Lb = image_tensor(e, a, L[b], planes)
         pair = VV * ((PLa + image_tensor(e, a, PL[b], planes)) * gw)
-        s.central += pair
+        central += pair
         pair_up = wp.vec3d()
         if stab.momentum != 0 or stab.volume != 0:
             gs_norm = VV * wp.length((La + Lb) * gw)
@@ -121,88 +126,23 @@ def flux_sums(
                 vb = image_velocity(e, a, v[b], planes) - half_lin * (image_tensor(e, a, grad_v[b], planes) * dX)
                 jump = vb - (va + half_lin * (Ga * dX))
                 pair_up = momentum_dissipation(gs_norm, rho_ave, wp.normalize(dX), jump, waves)
-                s.upwind += pair_up
+                upwind += pair_up
             if stab.volume != 0:
                 pb = p[b] - half_lin * wp.dot(image_vector(e, a, grad_p[b], planes), dX)
                 jump_p = pb - (pa + half_lin * wp.dot(gpa, dX))
-                s.volume += gs_norm / (wp.float64(2.0) * rho_ave * waves.cp) * jump_p
+                vol += gs_norm / (wp.float64(2.0) * rho_ave * waves.cp) * jump_p
         side = die_crossing(e, a, planes)
         if side == 2:
-            s.ghost_hi += pair + pair_up
-            s.ghost_power += wp.dot(pair, die_velocity(e, a, planes))
+            g_hi += pair + pair_up
+            power += wp.dot(pair, die_velocity(e, a, planes))
         elif side == 1:
-            s.ghost_lo += pair + pair_up
-            s.ghost_power += wp.dot(pair, die_velocity(e, a, planes))
-    return s
-
-
-@functools.cache
-def conservation_rates_kernel(lanes_per_particle: bool):
-    """The flux pass: one thread per particle (False), or a block of lanes per particle (True, launched with
-    ``wp.launch_tiled``: lane i sums the neighbours i, i + lanes, ... and the lanes' sums are added in a
-    fixed tree order, so a run stays deterministic)."""
-
-    @wp.kernel
-    def conservation_rates(
-        X: wp.array(dtype=wp.vec3d),
-        V: wp.array(dtype=wp.float64),
-        J_n: wp.array(dtype=wp.float64),
-        L: wp.array(dtype=wp.mat33d),
-        neighbours: wp.array2d(dtype=wp.int32),
-        count: wp.array(dtype=wp.int32),
-        planes: MirrorPlanes,
-        h_smooth: wp.float64,
-        waves: WaveSpeeds,
-        stab: Stabilisation,
-        v: wp.array(dtype=wp.vec3d),
-        PL: wp.array(dtype=wp.mat33d),
-        p: wp.array(dtype=wp.float64),
-        grad_v: wp.array(dtype=wp.mat33d),
-        grad_p: wp.array(dtype=wp.vec3d),
-        f: wp.array(dtype=wp.mat33d),
-        h: wp.array(dtype=wp.mat33d),
-        force: wp.array(dtype=wp.vec3d),
-        upwind_force: wp.array(dtype=wp.vec3d),
-        dh_dt: wp.array(dtype=wp.mat33d),
-        dj_dt: wp.array(dtype=wp.float64),
-        dissipation_rate: wp.array(dtype=wp.float64),
-        ghost_force_lo: wp.array(dtype=wp.vec3d),
-        ghost_force_hi: wp.array(dtype=wp.vec3d),
-        ghost_power: wp.array(dtype=wp.float64),
-    ):
-        """Force on a [N] (central + D^p), its upwind part, dh/dt [1/s], dj/dt [1/s], and the rate [W]
-        at which the upwind terms take energy from particle a: -(D^p . v_a) - p_a V_a (dj/dt)_upwind
-        (p_a = dU/dJ, so the second part is minus the rate of stored energy the D^j term causes);
-        summed over the particles both parts are sums of squared jumps, so non-negative.
-
-        Ghost dies (flat: mirror planes flagged in ``planes.dies``; mesh: die images): ghost_force_lo/hi[a] the
-        force [N] of the lower/upper die on a (the pair terms with images across it, central + upwind),
-        ghost_power[a] the power [W] of the dies on a, central ghost force . die velocity (the upwind part of
-        the die's power is in the dissipation rate, which sums -D . v_a over the ghost pairs too)."""
-        if wp.static(lanes_per_particle):
-            a, lane = wp.tid()
-            s = flux_sums(a, lane, wp.block_dim(), X, V, J_n, L, neighbours, count, planes, h_smooth, waves, stab,
-                          v, PL, p, grad_v, grad_p)  # fmt: skip
-            s.central = block_sum(s.central)
-            s.upwind = block_sum(s.upwind)
-            s.volume = block_sum(s.volume)
-            s.ghost_lo = block_sum(s.ghost_lo)
-            s.ghost_hi = block_sum(s.ghost_hi)
-            s.ghost_power = block_sum(s.ghost_power)
-            if lane != 0:
-                return
-        else:
-            a = wp.tid()
-            s = flux_sums(a, 0, 1, X, V, J_n, L, neighbours, count, planes, h_smooth, waves, stab,
-                          v, PL, p, grad_v, grad_p)  # fmt: skip
-        Ga = grad_v[a]
-        ghost_force_lo[a] = s.ghost_lo
-        ghost_force_hi[a] = s.ghost_hi
-        ghost_power[a] = s.ghost_power
-        force[a] = s.central + s.upwind
-        upwind_force[a] = s.upwind
-        dh_dt[a] = tensor_cross(f[a], Ga)
-        dj_dt[a] = wp.ddot(h[a], Ga) + s.volume / V[a]
-        dissipation_rate[a] = -(wp.dot(s.upwind, v[a]) + p[a] * s.volume)
-
-    return conservation_rates
+            g_lo += pair + pair_up
+            power += wp.dot(pair, die_velocity(e, a, planes))
+    ghost_force_lo[a] = g_lo
+    ghost_force_hi[a] = g_hi
+    ghost_power[a] = power
+    force[a] = central + upwind
+    upwind_force[a] = upwind
+    dh_dt[a] = tensor_cross(f[a], Ga)
+    dj_dt[a] = wp.ddot(h[a], Ga) + vol / Va
+    dissipation_rate[a] = -(wp.dot(upwind, va) + pa * vol)

@@ -62,9 +62,3 @@ def gather_rows(src: wp.array(dtype=Any), order: wp.array(dtype=wp.int32), dst: 
     """dst[i] = src[order[i]]: a permutation of per-particle rows (the particle order of Simulation.reorder)."""
     i = wp.tid()
     dst[i] = src[order[i]]
-
-
-@wp.func
-def block_sum(x: Any):
-    """Sum of x (float64, vec3d or mat33d) over the lanes of a block, in a fixed tree order, seen by every lane."""
-    return wp.tile_sum(wp.tile(x, preserve_type=True))[0]

@@ -164,38 +164,3 @@ def test_every_lever_together_reproduces_the_plain_step() -> None:
     for name in ("position", "velocity", "pressure", "von_mises", "peeq", "J"):
         scale = np.abs(a[name]).max()
         assert np.abs(a[name] - b[name]).max() <= 1e-12 * scale, f"field '{name}' differs beyond round-off"
-
-
-@pytest.mark.parametrize("lanes", [8, 32])
-def test_lanes_per_particle_reproduce_one_thread_per_particle(lanes: int, monkeypatch: pytest.MonkeyPatch) -> None:
-    """Issue 7's lever "a block of lanes per particle" in the two neighbour passes, run as cooperative blocks on the
-    CPU (``warp.config.enable_cpu_blocks``): lane i sums neighbours i, i + lanes, ..., the lanes' sums are added in
-    a tree. The pulled plastic block (symmetry images, prescribed velocities) and a block pressed by a ghost wall
-    (the ghost-die force and power sums): every field within 1e-12 of its largest magnitude of one thread per
-    particle, and the ghost-die reactions within 1e-12 relative."""
-    import warp as wp
-
-    monkeypatch.setattr(wp.config, "enable_cpu_blocks", True)
-    scene = _pulled_block(ws.Material.copper())
-    one, many = _run(scene, True, 30), _run(scene, True, 30, neighbour_lanes=lanes)
-    dx = 1.0e-3
-    body = ws.box((0, 0, 0), (4 * dx, 4 * dx, 4 * dx), dx, symmetry=[("x", 0.0)])
-    wall = ws.dies.FlatDie("wall", point=(0, 0, 0), normal=(0, 0, 1), ghosts=True)
-    thrown = ws.Scene(
-        body, ws.Material.copper(), dies=[wall], initial_velocity=np.tile([0.0, 0.0, -60.0], (body.count, 1))
-    )
-    one_w, many_w = _run(thrown, True, 12), _run(thrown, True, 12, neighbour_lanes=lanes)
-    for a_sim, b_sim in ((one, many), (one_w, many_w)):
-        a, b = a_sim.fields(), b_sim.fields()
-        assert a["peeq"].max() > 1e-4, "the block must yield"
-        for name in ("position", "velocity", "pressure", "von_mises", "peeq", "J"):
-            scale = np.abs(a[name]).max()
-            assert np.abs(a[name] - b[name]).max() <= 1e-12 * scale, f"field '{name}' differs beyond round-off"
-    fa, fb = one_w.die_reaction("wall"), many_w.die_reaction("wall")
-    assert fa[2] < 0 and np.abs(fa - fb).max() <= 1e-12 * np.abs(fa).max(), "the wall's force is the same"
-    assert not np.array_equal(one.state.numpy()["v"], many.state.numpy()["v"]), "the lanes ran (another sum order)"
-
-
-def test_neighbour_lanes_must_be_a_power_of_two() -> None:
-    with pytest.raises(ws.InputError, match="neighbour_lanes"):
-        ws.SolverSettings(neighbour_lanes=24)

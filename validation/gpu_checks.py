@@ -140,9 +140,7 @@ def optimised(args: argparse.Namespace) -> None:
     scene = block_scene(args.particles, plastic=True, shuffle=True)
     scene.initial_velocity = 200.0 * scene.initial_velocity  # 0.1 -> 20 m/s: plastic flow within the 60 steps
     plain = ws.SolverSettings(device=args.device, graph=False)
-    fast = ws.SolverSettings(
-        device=args.device, graph=True, verlet_skin=0.3, reorder_interval=20, neighbour_lanes=args.lanes
-    )
+    fast = ws.SolverSettings(device=args.device, graph=True, verlet_skin=0.3, reorder_interval=20)
     out = {}
     for tag, settings in (("plain", plain), ("optimised", fast)):
         sim = ws.Simulation(scene, settings)
@@ -153,7 +151,7 @@ def optimised(args: argparse.Namespace) -> None:
     # far larger than it, is reported beside them (its round-off is the positions', not its own size's)
     state = ("position", "velocity", "pressure", "von_mises", "peeq", "J")
     u = out["plain"]["displacement"]
-    print(json.dumps({"device": args.device, "particles": int(u.shape[0]), "steps": 60, "lanes": args.lanes,
+    print(json.dumps({"device": args.device, "particles": int(u.shape[0]), "steps": 60,
                       "max_peeq": float(out["plain"]["peeq"].max()), "max_displacement_m": float(np.abs(u).max()),
                       "max_position_m": float(np.abs(out["plain"]["position"]).max()),
                       "max_rel_difference": max(worst[k] for k in state),
@@ -197,7 +195,6 @@ def main() -> None:
     ap.add_argument("--device", default="cuda:0", help="Warp device")
     ap.add_argument("--steps", type=int, default=100_000, help="soak: time steps")
     ap.add_argument("--particles", type=int, default=32_768, help="graph, optimised: particles of the block")
-    ap.add_argument("--lanes", type=int, default=1, help="optimised: SolverSettings.neighbour_lanes of the fast run")
     ap.add_argument("--every", type=int, default=1000, help="soak: steps between records")
     ap.add_argument("--out", type=Path, default=Path("results/soak"), help="soak: output folder")
     args = ap.parse_args()

@@ -54,14 +54,6 @@ def common_parser(description: str, dx: float, end_time: float) -> argparse.Argu
         help="re-sort the particle arrays along a Z-order curve every STEPS steps (memory locality on a GPU; "
         "outputs keep the original order; 0: never; see SolverSettings.reorder_interval)",
     )
-    p.add_argument(
-        "--neighbour-lanes",
-        type=int,
-        default=1,
-        metavar="LANES",
-        help="threads per particle in the neighbour passes (1 or a power of two up to 256; 32 is a warp on a GPU; "
-        "see SolverSettings.neighbour_lanes)",
-    )
     p.add_argument("--frames", type=int, default=20, help="number of ParaView frames over the run (0: none)")
     p.add_argument(
         "--frame-every", type=float, default=None, help="process time between frames [s] (replaces --frames)"

@@ -54,11 +54,6 @@ class SolverSettings:
             a GPU, Warp's recorded launch list on the CPU) where the step allows it (no rigid or ghost
             dies): the same kernels in the same order, so the same result to the bit, with one launch
             instead of about fifteen per step. False launches every kernel from Python.
-        neighbour_lanes: Threads that share one particle's sums in the two passes over the neighbour lists
-            (gradients, fluxes): 1 (default) is one thread per particle walking its own list; a power of two
-            from 2 to 256 gives each particle a block of that many lanes, lane i taking neighbours i, i + lanes,
-            ..., the lanes' sums added in a fixed tree order (so runs stay deterministic; the result differs from
-            lanes = 1 by round-off). On the CPU a block runs as one lane unless ``warp.config.enable_cpu_blocks``.
     """
 
     device: str = "cpu"
@@ -79,7 +74,6 @@ class SolverSettings:
     verlet_skin: float = 0.0
     reorder_interval: int = 0
     graph: bool = True
-    neighbour_lanes: int = 1
 
     def __post_init__(self) -> None:
         if not (self.mass_scaling >= 1.0 and math.isfinite(self.mass_scaling)):
@@ -104,9 +98,5 @@ class SolverSettings:
             raise InputError(f"verlet_skin = {self.verlet_skin} must lie in [0, 2] (of dx; 0: no skin).")
         if self.reorder_interval < 0:
             raise InputError("reorder_interval must be >= 0 steps (0: keep the particle order).")
-        if self.neighbour_lanes not in (1, 2, 4, 8, 16, 32, 64, 128, 256):
-            raise InputError(
-                f"neighbour_lanes = {self.neighbour_lanes} must be a power of two from 1 to 256 (threads per particle)."
-            )
         if not self.cond_limit > 1:
             raise InputError(f"cond_limit = {self.cond_limit} must exceed 1.")

@@ -300,16 +300,14 @@ class Simulation:
 
     def _new_list(self, capacity: int) -> wp.array:
         """An (N, capacity) int32 list indexed [a, k]: neighbour-major in memory on a GPU (a strided view: a warp
-        reads consecutive words at each k), particle-major on the CPU (a thread walks its own row) and with lanes per
-        particle (the lanes of a block read consecutive words of one row)."""
+        reads consecutive words at each k), particle-major on the CPU (a thread walks its own row)."""
         if self._neighbour_major():
             return wp.zeros((capacity, self.n), dtype=wp.int32, device=self.device).transpose()
         return wp.zeros((self.n, capacity), dtype=wp.int32, device=self.device)
 
     def _neighbour_major(self) -> bool:
-        """Memory order of the neighbour lists: neighbour-major on a GPU with one thread per particle, else
-        particle-major."""
-        return wp.get_device(self.device).is_cuda and self.settings.neighbour_lanes == 1
+        """Memory order of the neighbour lists: neighbour-major on a GPU, particle-major on the CPU."""
+        return wp.get_device(self.device).is_cuda
 
     def _build_mirror_planes(self) -> list:
         """Symmetry planes handled by mirror images (all of them unless the body has plane layers)."""
@@ -824,30 +822,25 @@ class Simulation:
 
     def _gradients(self) -> None:
         s = self.state
-        self._launch_neighbour_pass(
-            gradients.velocity_and_pressure_gradients_kernel,
+        wp.launch(
+            gradients.velocity_and_pressure_gradients,
+            dim=self.n,
             inputs=[s.X, s.V, s.L, self.neighbours, self.count, self.mirror_planes, self.h, s.v, s.p],
             outputs=[s.grad_v, s.grad_p],
+            device=self.device,
         )
 
     def _rates(self) -> None:
         s = self.state
-        self._launch_neighbour_pass(
-            fluxes.conservation_rates_kernel,
+        wp.launch(
+            fluxes.conservation_rates,
+            dim=self.n,
             inputs=[s.X, s.V, s.J, s.L, self.neighbours, self.count, self.mirror_planes, self.h, self.waves, self.stab,
                     s.v, s.PL, s.p, s.grad_v, s.grad_p, s.f, s.h],
             outputs=[s.force, s.upwind_force, s.dh_dt, s.dj_dt, s.dissipation_rate,
                      self._ghost_force["lo"], self._ghost_force["hi"], self._ghost_power],
+            device=self.device,
         )  # fmt: skip
-
-    def _launch_neighbour_pass(self, kernel_for, inputs: list, outputs: list) -> None:
-        """A pass over the neighbour lists, one thread per particle or (``neighbour_lanes`` > 1) a block of lanes."""
-        lanes = self.settings.neighbour_lanes
-        if lanes == 1:
-            wp.launch(kernel_for(False), dim=self.n, inputs=inputs, outputs=outputs, device=self.device)
-        else:
-            wp.launch_tiled(kernel_for(True), dim=[self.n], inputs=inputs, outputs=outputs, block_dim=lanes,
-                            device=self.device)  # fmt: skip
 
     def _ghost_die_forces(self, W: float) -> None:
         """Ghost dies after a stage: their forces and work, weighted by the stage's share W of the step."""
