@@ -19,7 +19,7 @@ from typing import Any
 import warp as wp
 
 from kernels.constitutive import MaterialParams, yield_stress
-from kernels.mirror import MirrorPlanes
+from kernels.mirror import MirrorPlanes, has_die_plane
 
 wp.set_module_options({"enable_backward": False})
 
@@ -359,11 +359,11 @@ def ghost_mesh_die_friction(
     mat: MaterialParams,
     s: FrictionArrays,
 ):
-    """:func:`ghost_friction` of ghost mesh die ``slot`` on the particles whose tangent plane is on it (the
+    """:func:`ghost_friction` of ghost mesh die ``slot`` on the particles with a tangent plane on it (the
     normal of that plane)."""
     a = wp.tid()
-    if planes.die_slot[a] == slot:
-        ghost_friction(a, planes.die_normal[a], die.velocity, die.mu, die.friction_factor, weight_over_bdt,
+    if has_die_plane(planes, a, slot):
+        ghost_friction(a, planes.die_normal[a, slot], die.velocity, die.mu, die.friction_factor, weight_over_bdt,
                        weight_over_b, bdt, mat, s)  # fmt: skip
 
 
@@ -373,19 +373,18 @@ def die_tangent_planes(
     slot: wp.int32,
     reach: wp.float64,
     x: wp.array(dtype=wp.vec3d),
-    distance: wp.array(dtype=wp.float64),
     planes: MirrorPlanes,
 ):
-    """Tangent plane of ghost mesh die ``slot`` for the particles within ``reach`` [m] of it that are nearer to
-    it than to any die handled before (``distance`` holds the nearest so far [m]): die_slot, the nearest
-    point die_point [m] and the normal die_normal (into the workpiece) in ``planes``."""
+    """Tangent plane of ghost mesh die ``slot`` for the particles within ``reach`` [m] of it (a particle within
+    reach of both dies gets one on each): bit ``slot`` of die_planes, the nearest point die_point[a, slot] [m]
+    and the normal die_normal[a, slot] (into the workpiece) in ``planes`` (die_planes cleared before the first
+    die)."""
     a = wp.tid()
     phi, n = die_distance(die, x[a])
-    if phi < reach and phi < distance[a]:
-        distance[a] = phi
-        planes.die_slot[a] = slot
-        planes.die_point[a] = x[a] - phi * n
-        planes.die_normal[a] = n
+    if phi < reach:
+        planes.die_planes[a] = planes.die_planes[a] | (1 << slot)
+        planes.die_point[a, slot] = x[a] - phi * n
+        planes.die_normal[a, slot] = n
 
 
 FLAT_TOL = wp.constant(wp.float64(1.0e-4))  # off-plane distance, as a fraction of the radius, still "in the plane"
@@ -429,19 +428,19 @@ def flat_radius(
 @wp.kernel
 def die_flat_radius(die0: MeshDie, die1: MeshDie, radius: wp.float64, X: wp.array(dtype=wp.vec3d),
                     planes: MirrorPlanes):  # fmt: skip
-    """planes.die_flat[a]: :func:`flat_radius` of the tangent plane of each particle that has one (0 for the
-    others), up to the farthest an image of a neighbour can be from c_a, radius + |X_a - c_a| [m] (``radius``
-    the support); ``die0``, ``die1`` the ghost mesh dies of slots 0 and 1 at t_n (die1 = die0 when there is one)."""
+    """planes.die_flat[a, k]: :func:`flat_radius` of each tangent plane of a particle (0 where it has none), up to
+    the farthest an image of a neighbour can be from c_a, radius + |X_a - c_a| [m] (``radius`` the support);
+    ``die0``, ``die1`` the ghost mesh dies of slots 0 and 1 at t_n (die1 = die0 when there is one)."""
     a = wp.tid()
-    slot = planes.die_slot[a]
-    rho = wp.float64(0.0)
-    if slot >= 0:
-        c = planes.die_point[a]
-        cap = radius + wp.length(X[a] - c)
-        tol = FLAT_TOL * radius
-        useful = wp.float64(0.25) * radius  # the nearest images lie about dx/2 behind the plane
-        if slot == 0:
-            rho = flat_radius(die0, c, planes.die_normal[a], cap, tol, useful)
-        else:
-            rho = flat_radius(die1, c, planes.die_normal[a], cap, tol, useful)
-    planes.die_flat[a] = rho
+    tol = FLAT_TOL * radius
+    useful = wp.float64(0.25) * radius  # the nearest images lie about dx/2 behind the plane
+    for slot in range(2):
+        rho = wp.float64(0.0)
+        if has_die_plane(planes, a, slot):
+            c = planes.die_point[a, slot]
+            cap = radius + wp.length(X[a] - c)
+            if slot == 0:
+                rho = flat_radius(die0, c, planes.die_normal[a, slot], cap, tol, useful)
+            else:
+                rho = flat_radius(die1, c, planes.die_normal[a, slot], cap, tol, useful)
+        planes.die_flat[a, slot] = rho

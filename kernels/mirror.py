@@ -11,13 +11,15 @@ s (.) X_b + (1 - s) (.) c (c the offsets of the planes crossed), velocity s (.) 
 tensors S A S with S = diag(s): the neighbourhood of a particle near a plane is complete, so its
 kernel sums have full support.
 
-Ghost mesh dies: a particle a within a support of a triangle-mesh die with ``ghosts`` has a tangent plane,
-the nearest point c_a of the die at t_n and the die's normal n_a there (into the workpiece). With bit 25
-an entry of a's list names the image of its particle b (reflected across the planes of its code as above)
-across a's own plane: R_a (y - c_a) + c_a with R_a = I - 2 n_a n_a^T, velocity R_a (u - w) + w (w the
-die's velocity) and tensors R_a A R_a: each particle sees its neighbourhood mirrored in its local die
-plane, so the images of two particles near a die edge do not pile up on each other (images across each
-neighbour's own plane would). The image functions therefore take a, the particle whose sum it is.
+Ghost mesh dies: a particle a within a support of a triangle-mesh die with ``ghosts`` has a tangent plane on
+it, the nearest point c_a of the die at t_n and the die's normal n_a there (into the workpiece); a particle
+within a support of both ghost mesh dies (a flash gap, a thin web) has one on each. With bit 25 an entry of a's
+list names the image of its particle b (reflected across the planes of its code as above) across a's own plane
+on die k, k in bit 29: R_a (y - c_a) + c_a with R_a = I - 2 n_a n_a^T, velocity R_a (u - w) + w (w the die's
+velocity) and tensors R_a A R_a: each particle sees its neighbourhood mirrored in its local die planes, so the
+images of two particles near a die edge do not pile up on each other (images across each neighbour's own plane
+would). The image functions therefore take a, the particle whose sum it is. (Bits 29-31 of a die image carry no
+upper-plane bits: ghost mesh dies do not mix with flat ghost dies, the only upper planes.)
 """
 
 import warp as wp
@@ -29,6 +31,7 @@ INDEX_MASK = wp.constant(0x01FFFFFF)
 MAX_PARTICLES = 1 << INDEX_BITS
 DIE_IMAGE_BIT = 25  # the entry is b's image across its die tangent plane
 DIE_IMAGE_FLAG = wp.constant(1 << DIE_IMAGE_BIT)
+DIE_SLOT_BIT = 29  # of a die image: the ghost mesh die (0 or 1) whose tangent plane of a it is reflected across
 CODE_SHIFT = 26  # the reflection code (bits 26-28) and its upper-plane bits (29-31)
 
 
@@ -45,10 +48,10 @@ class MirrorPlanes:
     velocity_hi: wp.vec3d
     dies: wp.int32  # bits 0-2: lower planes that are ghost dies, bits 3-5: upper planes that are
     mesh_dies: wp.int32  # number of ghost mesh dies (0: the arrays below are unused)
-    die_slot: wp.array(dtype=wp.int32)  # per particle: the ghost mesh die (0 or 1) whose plane it has, -1 none
-    die_point: wp.array(dtype=wp.vec3d)  # per particle: nearest point c of that die at t_n [m]
-    die_normal: wp.array(dtype=wp.vec3d)  # per particle: the die's unit normal there, into the workpiece
-    die_flat: wp.array(dtype=wp.float64)  # per particle: radius [m] about die_point where the die is that plane
+    die_planes: wp.array(dtype=wp.int32)  # per particle: bit k set if it has a tangent plane on ghost mesh die k
+    die_point: wp.array2d(dtype=wp.vec3d)  # [particle, die]: nearest point c of the die at t_n [m]
+    die_normal: wp.array2d(dtype=wp.vec3d)  # [particle, die]: the die's unit normal there, into the workpiece
+    die_flat: wp.array2d(dtype=wp.float64)  # [particle, die]: radius [m] about die_point where the die is that plane
     mesh_velocity_0: wp.vec3d  # velocity of ghost mesh die 0 [m/s] (by value: set per stage, no copy)
     mesh_velocity_1: wp.vec3d  # velocity of ghost mesh die 1 [m/s]
 
@@ -68,6 +71,18 @@ def is_die_image(entry: wp.int32) -> wp.bool:
 
 
 @wp.func
+def die_image_slot(entry: wp.int32) -> wp.int32:
+    """The ghost mesh die (0 or 1) across whose tangent plane of the list's particle a die image is reflected."""
+    return (entry >> 29) & 1
+
+
+@wp.func
+def has_die_plane(planes: MirrorPlanes, a: wp.int32, slot: wp.int32) -> wp.bool:
+    """Whether particle a has a tangent plane on ghost mesh die ``slot``."""
+    return ((planes.die_planes[a] >> slot) & 1) == 1
+
+
+@wp.func
 def reflect_across(x: wp.vec3d, c: wp.vec3d, n: wp.vec3d) -> wp.vec3d:
     """x reflected across the plane through c with unit normal n: x - 2 ((x - c) . n) n."""
     return x - wp.float64(2.0) * wp.dot(x - c, n) * n
@@ -84,7 +99,7 @@ def die_crossing(entry: wp.int32, a: wp.int32, planes: MirrorPlanes) -> wp.int32
     """2 if the entry's image crosses an upper ghost-die plane (or ghost mesh die 1), 1 a lower one (or ghost
     mesh die 0), 0 none."""
     if is_die_image(entry):
-        return planes.die_slot[a] + 1
+        return die_image_slot(entry) + 1
     crossed = (entry >> 26) & 7
     upper = (entry >> 29) & 7
     if (crossed & upper & (planes.dies >> 3)) != 0:
@@ -99,7 +114,7 @@ def die_velocity(entry: wp.int32, a: wp.int32, planes: MirrorPlanes) -> wp.vec3d
     """Velocity [m/s] of the ghost-die planes the entry's image crosses (along their axes; 0 elsewhere), or of
     the ghost mesh die."""
     if is_die_image(entry):
-        return mesh_die_velocity(planes, planes.die_slot[a])
+        return mesh_die_velocity(planes, die_image_slot(entry))
     crossed = (entry >> 26) & 7
     upper = (entry >> 29) & 7
     w = wp.vec3d()
@@ -136,7 +151,9 @@ def image_signs(entry: wp.int32) -> wp.vec3d:
 
 @wp.func
 def image_upper(entry: wp.int32) -> wp.int32:
-    """Bitmask of the axes whose upper plane the entry's image crosses."""
+    """Bitmask of the axes whose upper plane the entry's image crosses (none for a die image: bit 29 is its die)."""
+    if is_die_image(entry):
+        return 0
     return (entry >> 29) & 7
 
 
@@ -163,7 +180,8 @@ def image_point(entry: wp.int32, a: wp.int32, x: wp.vec3d, planes: MirrorPlanes)
     c = plane_value(image_upper(entry), planes.offset, planes.offset_hi)
     y = reflect_point(image_signs(entry), x, c)
     if is_die_image(entry):
-        y = reflect_across(y, planes.die_point[a], planes.die_normal[a])
+        k = die_image_slot(entry)
+        y = reflect_across(y, planes.die_point[a, k], planes.die_normal[a, k])
     return y
 
 
@@ -174,7 +192,8 @@ def image_velocity(entry: wp.int32, a: wp.int32, v: wp.vec3d, planes: MirrorPlan
     w = plane_value(image_upper(entry), planes.velocity, planes.velocity_hi)
     u = reflect_point(image_signs(entry), v, w)  # s v + (1 - s) w: -v + 2 w on a reflected axis
     if is_die_image(entry):
-        u = reflect_across(u, mesh_die_velocity(planes, planes.die_slot[a]), planes.die_normal[a])
+        k = die_image_slot(entry)
+        u = reflect_across(u, mesh_die_velocity(planes, k), planes.die_normal[a, k])
     return u
 
 
@@ -183,7 +202,7 @@ def image_vector(entry: wp.int32, a: wp.int32, g: wp.vec3d, planes: MirrorPlanes
     """Reflected vector (gradients, normals: no plane velocity): R_a S g."""
     y = wp.cw_mul(image_signs(entry), g)
     if is_die_image(entry):
-        n = planes.die_normal[a]
+        n = planes.die_normal[a, die_image_slot(entry)]
         y = y - wp.float64(2.0) * wp.dot(y, n) * n
     return y
 
@@ -194,6 +213,6 @@ def image_tensor(entry: wp.int32, a: wp.int32, A: wp.mat33d, planes: MirrorPlane
     s = image_signs(entry)
     B = wp.cw_mul(A, wp.outer(s, s))
     if is_die_image(entry):
-        R = householder(planes.die_normal[a])
+        R = householder(planes.die_normal[a, die_image_slot(entry)])
         B = R * B * R
     return B

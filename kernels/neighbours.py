@@ -16,6 +16,7 @@ from kernels.contact import FLAT_TOL, MeshDie, die_distance
 from kernels.mirror import (
     DIE_IMAGE_FLAG,
     MirrorPlanes,
+    has_die_plane,
     image_point,
     neighbour_index,
     pack_neighbour,
@@ -140,49 +141,51 @@ def append_die_images(
     max_count: wp.array(dtype=wp.int32),
 ):
     """Append the images across ghost mesh dies to the lists of :func:`build_neighbour_list`: for a particle a
-    with a die tangent plane (c_a, n_a), every particle b (and each of its symmetry-plane images y_b) on the
-    workpiece side of that plane whose reflection R_a (y_b - c_a) + c_a lies within the support of X_a and
-    inside the die solid (at an edge of a die the reflections that would fall outside it, in front of a free
-    surface, are left out). ``die0``, ``die1``: the ghost mesh dies of slots 0 and 1 at t_n (die1 = die0 when
-    there is one)."""
+    with a die tangent plane (c_a, n_a) (on each ghost mesh die within its reach: one or two), every particle b
+    (and each of its symmetry-plane images y_b) on the workpiece side of that plane whose reflection
+    R_a (y_b - c_a) + c_a lies within the support of X_a and inside that die's solid (at an edge of a die the
+    reflections that would fall outside it, in front of a free surface, are left out). ``die0``, ``die1``: the
+    ghost mesh dies of slots 0 and 1 at t_n (die1 = die0 when there is one)."""
     a = wp.tid()
-    slot = planes.die_slot[a]
-    if slot < 0:
+    if planes.die_planes[a] == 0:
         return
     xa = X[a]
-    ca = planes.die_point[a]
-    na = planes.die_normal[a]
-    q0 = reflect_across(xa, ca, na)
     n = count[a]
     tiny = wp.float64(1.0e-9) * radius
-    flat = planes.die_flat[a]  # within this distance of c_a the die is the plane: images behind it are inside
     shallow = wp.float64(2.0) * FLAT_TOL * radius  # twice the flatness tolerance of die_flat_radius
-    for code in range(64):
-        if image_code_valid(code, planes):
-            r = code & 7
-            s = wp.vec3d(
-                wp.float64(1 - 2 * (r & 1)),
-                wp.float64(1 - 2 * ((r >> 1) & 1)),
-                wp.float64(1 - 2 * ((r >> 2) & 1)),
-            )
-            c = plane_value(code >> 3, planes.offset, planes.offset_hi)
-            q = reflect_point(s, q0, c)  # the images of b near a are the b near this point
-            if wp.length(q - xa) < wp.float64(2.0) * radius:
-                query = wp.hash_grid_query(grid, q, radius)
-                b = int(0)
-                while wp.hash_grid_query_next(query, b):
-                    y = reflect_point(s, X[b], c)
-                    depth = wp.dot(y - ca, na)
-                    if depth > wp.float64(0.0):
-                        img = reflect_across(y, ca, na)
-                        d = wp.length(img - xa)
-                        if d < radius and d > tiny:
-                            inside = depth > shallow and wp.length(img - ca) < flat
-                            if not inside:
-                                inside = inside_die(slot, img, die0, die1)  # the mesh query
-                            if inside:
-                                if n < capacity:
-                                    neighbours[a, n] = pack_neighbour(b | DIE_IMAGE_FLAG, code)
-                                n += 1
+    for slot in range(planes.mesh_dies):
+        if has_die_plane(planes, a, slot):
+            ca = planes.die_point[a, slot]
+            na = planes.die_normal[a, slot]
+            flat = planes.die_flat[a, slot]  # within this distance of c_a the die is the plane: images behind it
+            q0 = reflect_across(xa, ca, na)  # are inside
+            for code in range(64):
+                if image_code_valid(code, planes):
+                    r = code & 7
+                    s = wp.vec3d(
+                        wp.float64(1 - 2 * (r & 1)),
+                        wp.float64(1 - 2 * ((r >> 1) & 1)),
+                        wp.float64(1 - 2 * ((r >> 2) & 1)),
+                    )
+                    c = plane_value(code >> 3, planes.offset, planes.offset_hi)
+                    q = reflect_point(s, q0, c)  # the images of b near a are the b near this point
+                    if wp.length(q - xa) < wp.float64(2.0) * radius:
+                        query = wp.hash_grid_query(grid, q, radius)
+                        b = int(0)
+                        while wp.hash_grid_query_next(query, b):
+                            y = reflect_point(s, X[b], c)
+                            depth = wp.dot(y - ca, na)
+                            if depth > wp.float64(0.0):
+                                img = reflect_across(y, ca, na)
+                                d = wp.length(img - xa)
+                                if d < radius and d > tiny:
+                                    inside = depth > shallow and wp.length(img - ca) < flat
+                                    if not inside:
+                                        inside = inside_die(slot, img, die0, die1)  # the mesh query
+                                    if inside:
+                                        if n < capacity:
+                                            neighbours[a, n] = pack_neighbour(b | DIE_IMAGE_FLAG,
+                                                                              code | (slot << 3))  # fmt: skip
+                                        n += 1
     count[a] = wp.min(n, capacity)
     wp.atomic_max(max_count, 0, n)

@@ -126,12 +126,14 @@ def _flat_radii(die: MeshDie, c: np.ndarray, n, radius: float, phi: float) -> np
     mesh = wp.Mesh(points=keep, indices=md.triangles)
     md.mesh, md.offset, md.reach = mesh.id, wp.vec3d(0.0, 0.0, 0.0), 1.0
     mp = mirror.MirrorPlanes()
-    mp.die_slot = wp.zeros(len(c), dtype=wp.int32)
-    mp.die_point, mp.die_normal = wp.array(c, dtype=wp.vec3d), wp.array(normals, dtype=wp.vec3d)
-    mp.die_flat = wp.zeros(len(c), dtype=wp.float64)
+    mp.die_planes = wp.ones(len(c), dtype=wp.int32)  # a plane on die 0 each
+    mp.die_point = wp.array(np.stack([c, c], axis=1), dtype=wp.vec3d)
+    mp.die_normal = wp.array(np.stack([normals, normals], axis=1), dtype=wp.vec3d)
+    mp.die_flat = wp.zeros((len(c), 2), dtype=wp.float64)
     X = wp.array(c + phi * normals, dtype=wp.vec3d)
     wp.launch(contact.die_flat_radius, dim=len(c), inputs=[md, md, radius, X, mp])
-    return mp.die_flat.numpy()
+    assert not np.any(mp.die_flat.numpy()[:, 1]), "no plane on die 1: no radius"
+    return mp.die_flat.numpy()[:, 0]
 
 
 def test_the_flat_radius_is_the_distance_to_the_die_surface_behind_the_plane():
@@ -160,7 +162,9 @@ def _no_flat_radius(
     planes: mirror.MirrorPlanes,
 ):  # fmt: skip
     """die_flat_radius with every radius 0: a mesh query for every image."""
-    planes.die_flat[wp.tid()] = wp.float64(0.0)
+    a = wp.tid()
+    planes.die_flat[a, 0] = wp.float64(0.0)
+    planes.die_flat[a, 1] = wp.float64(0.0)
 
 
 def test_the_flat_radius_shortcut_finds_the_same_die_images(monkeypatch, tmp_path):
@@ -179,3 +183,43 @@ def test_the_flat_radius_shortcut_finds_the_same_die_images(monkeypatch, tmp_pat
     assert np.array_equal(sim.count.numpy(), n)
     assert np.array_equal(sim.neighbours.numpy(), lists)
     assert not np.any(sim.mirror_planes.die_flat.numpy())
+
+
+def _squeezed_gap(kind: str, steps: int) -> ws.Simulation:
+    """A copper slab two particle layers thick (dx = 0.75 mm, a quarter with mirror planes x, y = 0) between a
+    fixed bottom die at z = 0 and a top die at z = 1.5 mm moving down at 10 m/s, mu = 0.1 on both: flat ghost dies,
+    or ghost mesh dies (boxes with the same faces)."""
+    dx, gap, w = 0.75e-3, 1.5e-3, 4.5e-3
+    body = ws.box((0, 0, 0), (w, w, gap), dx, symmetry=[("x", 0.0), ("y", 0.0)])
+    v_die, _ = smoothstep_ramp(10.0, 20e-6)
+
+    def vel(t):
+        return (0, 0, -v_die(t))
+
+    if kind == "flat":
+        dies = [FlatDie("bottom", point=(0, 0, 0), normal=(0, 0, 1), mu=0.1, ghosts=True),
+                FlatDie("top", point=(0, 0, gap), normal=(0, 0, -1), velocity=vel, mu=0.1, ghosts=True)]  # fmt: skip
+    else:
+        dies = [MeshDie("bottom", box_mesh((-2e-2, -2e-2, -gap), (2e-2, 2e-2, 0.0)), mu=0.1, ghosts=True),
+                MeshDie("top", box_mesh((-2e-2, -2e-2, gap), (2e-2, 2e-2, 2 * gap)), velocity=vel, mu=0.1,
+                        ghosts=True)]  # fmt: skip
+    sim = ws.Simulation(ws.Scene(body, ws.Material.copper(), dies=dies))
+    sim.run(steps=steps)
+    return sim
+
+
+def test_a_particle_between_two_ghost_mesh_dies_has_a_plane_on_each():
+    """In a gap thinner than two supports every particle is within reach of both ghost mesh dies: it carries a
+    tangent plane on each and sees the images across both, so two flat mesh dies two particle layers apart are
+    the two flat ghost dies (positions to 1e-12 of dx, the dies' forces to 1e-10 relative), friction included.
+    (With the plane of the nearest die only, validation/thin_gap_ghosts.py measured the squeezing force 15% low
+    at two layers and up to 8% off at three.)"""
+    flat, mesh = _squeezed_gap("flat", 300), _squeezed_gap("mesh", 300)
+    assert np.all(mesh.mirror_planes.die_planes.numpy() == 3), "every particle has a plane on both dies"
+    assert mesh.step_count == flat.step_count and abs(mesh.t - flat.t) <= 1e-12 * flat.t
+    assert np.abs(mesh.positions() - flat.positions()).max() <= 1e-12 * mesh.dx
+    for name in ("top", "bottom"):
+        fa, fb = flat.die_reaction(name), mesh.die_reaction(name)
+        assert np.abs(fa[2]) > 1e3, "the slab is squeezed"
+        assert np.abs(fa - fb).max() <= 1e-10 * np.abs(fa).max(), f"the {name} die's force"
+    assert flat.fields()["peeq"].max() > 1e-3, "it yields"

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from kernels.mirror import CODE_SHIFT, DIE_IMAGE_BIT, MAX_PARTICLES
+from kernels.mirror import CODE_SHIFT, DIE_IMAGE_BIT, DIE_SLOT_BIT, MAX_PARTICLES
 from warp_sph.stepper import Simulation
 
 
@@ -14,16 +14,18 @@ def _neighbour_positions(sim: Simulation, x: np.ndarray) -> tuple[np.ndarray, np
     count = sim.count.numpy()
     nbr = raw & (MAX_PARTICLES - 1)
     code = (raw >> CODE_SHIFT) & 7  # reflected axes
-    upper = (raw >> (CODE_SHIFT + 3)) & 7  # of those, the ones reflected across their upper plane
+    die = ((raw >> DIE_IMAGE_BIT) & 1) == 1  # then across the ghost mesh die's tangent plane (c, n) of row a
+    upper = np.where(die, 0, (raw >> (CODE_SHIFT + 3)) & 7)  # the axes reflected across their upper plane (a die
+    # image has none: its bit 29 is the die)
     signs = np.stack([1 - 2 * ((code >> k) & 1) for k in range(3)], axis=-1).astype(float)
     lo = np.array(sim.mirror_planes.offset, dtype=float)
     hi = np.array(sim.mirror_planes.offset_hi, dtype=float)
     offset = np.where(np.stack([(upper >> k) & 1 for k in range(3)], axis=-1) == 1, hi, lo)
     xb = signs * x[nbr] + (1.0 - signs) * offset
-    die = ((raw >> DIE_IMAGE_BIT) & 1) == 1  # then across the ghost mesh die's tangent plane (c, n) of row a
     if die.any():
         rows = np.broadcast_to(np.arange(raw.shape[0])[:, None], raw.shape)[die]
-        c, n = sim.mirror_planes.die_point.numpy()[rows], sim.mirror_planes.die_normal.numpy()[rows]
+        slot = (raw[die] >> DIE_SLOT_BIT) & 1  # the die whose tangent plane of row a it is
+        c, n = sim.mirror_planes.die_point.numpy()[rows, slot], sim.mirror_planes.die_normal.numpy()[rows, slot]
         xb[die] -= 2.0 * np.sum((xb[die] - c) * n, axis=-1)[:, None] * n
     valid = np.arange(raw.shape[1])[None, :] < count[:, None]
     return nbr, xb, valid

@@ -343,13 +343,12 @@ class Simulation:
                 self._ghost_mesh[len(self._ghost_mesh)] = k
         size = n if self._ghost_mesh else 1
         mp.mesh_dies = len(self._ghost_mesh)
-        mp.die_slot = wp.full(size, -1, dtype=wp.int32, device=d)
-        mp.die_point = wp.zeros(size, dtype=wp.vec3d, device=d)
-        mp.die_normal = wp.zeros(size, dtype=wp.vec3d, device=d)
-        mp.die_flat = wp.zeros(size, dtype=wp.float64, device=d)
+        mp.die_planes = wp.zeros(size, dtype=wp.int32, device=d)
+        mp.die_point = wp.zeros((size, 2), dtype=wp.vec3d, device=d)
+        mp.die_normal = wp.zeros((size, 2), dtype=wp.vec3d, device=d)
+        mp.die_flat = wp.zeros((size, 2), dtype=wp.float64, device=d)
         mp.mesh_velocity_0 = wp.vec3d(0.0, 0.0, 0.0)
         mp.mesh_velocity_1 = wp.vec3d(0.0, 0.0, 0.0)
-        self._die_distance = wp.zeros(size, dtype=wp.float64, device=d)
 
     def _ghost_sides(self) -> dict[str, int]:
         """Die index of the ghost die whose pair forces are booked as "lo" and "hi" (flat or mesh)."""
@@ -358,15 +357,14 @@ class Simulation:
     def _place_die_tangent_planes(self) -> None:
         """Tangent planes of the ghost mesh dies at their positions of t_n for the reference X (= x_n)."""
         s, mp = self.state, self.mirror_planes
-        mp.die_slot.fill_(-1)
-        self._die_distance.fill_(1.0e300)
+        mp.die_planes.zero_()
         for slot, k in self._ghost_mesh.items():
             dd = self._die_structs[k]
             dd.offset = wp.vec3d(*self.die_points[k])
             wp.launch(
                 contact.die_tangent_planes,
                 dim=self.n,
-                inputs=[dd, slot, self.support, s.X, self._die_distance, mp],
+                inputs=[dd, slot, self.support, s.X, mp],
                 device=self.device,
             )
         dies = [self._die_structs[self._ghost_mesh[slot]] for slot in (0, min(1, len(self._ghost_mesh) - 1))]
