@@ -242,21 +242,21 @@ W)  # session 9: what issues 5, 7 and 3 still lack, most needed first, resumable
   run1 necking_n32_ts10 python scenes/necking_bar.py --device cuda:0 --dx $(python -c "print(6.413e-3/32)") --time-scale 10
   tail -n 3 $d/*.log > "$OUT/tails.txt"
   (cd $d && tar czf "$OUT/runs.tgz" --exclude='checkpoint.npz' --exclude='*.png' *) ;;
-Z)  # session 10 -> 11, resumable (BUDGET seconds a call): issue 5's closing force at spacings finer than the flash
-    # land needs (docs/VALIDATION.md §5): the hub at dx = 0.625 mm (32 396 particles, ~4 min), then 0.4 mm (~127 000,
-    # ~16 min, two or three calls), both with the P-30 floor and their four snapshot .npz files (rendered on the CPU
-    # machine: complex_die_forging.snapshots); then the plate at dx = 1 mm through its stroke, the necking bar at r0/32.
-    # One archive per run (the device returns at most eight files of 16 MiB).
+Z)  # session 10 -> 11, resumable (BUDGET seconds a call): issue 5's closing force with a tangent plane on each die
+    # (commit c90baca; docs/VALIDATION.md §5): the hub at dx = 0.5 mm (65 088 particles, ~6.5 min of an H200) and
+    # 1 mm (~2 min), then 0.625 mm (~4 min) and 0.4 mm (~127 000 particles, ~16 min), all with the P-30 floor and
+    # their four snapshot .npz files (and their PNGs, matplotlib being there); then the plate at
+    # dx = 1 mm through its stroke, the necking bar at r0/32. One archive per run (at most eight files of 16 MiB).
   resumable
-  run1 hub_dx6.25e-4_floor0.5 python scenes/complex_die_forging.py --device cuda:0 --dx 6.25e-4 --time-scale 100 \
-    --ghost-dies --cfl-floor 0.5 --history-every 50
-  run1 hub_dx4e-4_floor0.5 python scenes/complex_die_forging.py --device cuda:0 --dx 4e-4 --time-scale 100 \
-    --ghost-dies --cfl-floor 0.5 --history-every 50
+  for dx in 5e-4 1e-3 6.25e-4 4e-4; do
+    run1 hub2_dx${dx}_floor0.5 python scenes/complex_die_forging.py --device cuda:0 --dx $dx --time-scale 100 \
+      --ghost-dies --cfl-floor 0.5 --history-every 50
+  done
   run1 plate_dx1_mu0.1 python scenes/plate_forging.py --device cuda:0 --dx 1e-3 --time-scale 100 --mu 0.1
   run1 necking_n32_ts10 python scenes/necking_bar.py --device cuda:0 --dx $(python -c "print(6.413e-3/32)") --time-scale 10
   tail -n 3 $d/*.log > "$OUT/tails.txt"
   for r in $d/*/; do n=$(basename "$r")
-    (cd $d && tar czf "$OUT/$n.tgz" --exclude='checkpoint.npz' --exclude='*.png' --exclude='*.vtu' "$n" "$n.log"); done ;;
+    (cd $d && tar czf "$OUT/$n.tgz" --exclude='checkpoint.npz' --exclude='*.vtu' "$n" "$n.log"); done ;;
 Y)  # session 10: a block of lanes per particle in the neighbour passes (prediction in PERFORMANCE.md) on the 1e6
     # block, the identity check with lanes, then batch W (hub dx 0.5 mm, plate dx 1 mm, necking r0/32) with the
     # faster setting (LANES) for the rest of BUDGET. Ran with commit 92bd82f (the lever, measured 1.7x slower and

@@ -940,7 +940,7 @@ class Simulation:
                     continue
             gap = self.contact_gap
             if getattr(die, "ghosts", False):  # a ghost mesh die: kinematic contact only as a backstop at dx/4
-                gap *= 0.5  # (where a particle's images are across another die's plane: corners, flash gaps)
+                gap *= 0.5  # (where a particle's planes do not cover a die it nears: edges and corners of the dies)
             if isinstance(die, MeshDie):
                 dd.offset = wp.vec3d(*die_points[k])
                 reach = dd.reach  # the contact needs phi < gap only: a query that looks no farther is cheaper
