@@ -6,11 +6,11 @@ a fixed bottom die at z = 0 and a top die at z = 1.5 mm moving down at 10 m/s (s
 friction mu on both, squeezed by 20% of its thickness. The same dies are given two ways:
 - flat ghost dies (``FlatDie(ghosts=True)``): mirror planes of the z axis, lower and upper; every particle sees the
   images across both dies;
-- ghost mesh dies (``MeshDie(ghosts=True)``, boxes whose faces are the same planes): each particle carries the tangent
-  plane of its nearest die only, so in a gap thinner than two supports (2 x 2.6 dx) a particle near one die sees no
-  images across the other.
-A single flat mesh die reproduces the flat ghost die to round-off (tests/test_ghost_mesh_dies.py), so the difference
-between the two columns is the one-plane rule alone.
+- ghost mesh dies (``MeshDie(ghosts=True)``, boxes whose faces are the same planes): each particle carries a tangent
+  plane on each die within a support (in this gap, thinner than two supports of 2.6 dx, a particle may be near both).
+A single flat mesh die reproduces the flat ghost die to round-off (tests/test_ghost_mesh_dies.py), so the two agree to
+round-off where the tangent planes cover both dies; before session 10 a particle had the plane of its nearest die only
+and the mesh dies read up to 15% less force here (docs/VALIDATION.md §5).
 
     python validation/thin_gap_ghosts.py --layers 2 3 4 6 --out results/thin_gap
 
@@ -86,23 +86,8 @@ def squeeze(layers: int, model: str, mu: float, device: str) -> dict:
             "max_peeq": float(sim.fields()["peeq"].max())}  # fmt: skip
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--layers", type=int, nargs="+", default=[2, 3, 4, 6], help="particle layers across the gap")
-    ap.add_argument("--mu", type=float, default=0.1, help="Coulomb friction coefficient on both dies")
-    ap.add_argument("--device", default="cpu")
-    ap.add_argument("--out", type=Path, default=Path("results/thin_gap"))
-    args = ap.parse_args()
-    args.out.mkdir(parents=True, exist_ok=True)
-    rows = []
-    for n in args.layers:
-        for model in ("flat", "mesh"):
-            rows.append(squeeze(n, model, args.mu, args.device))
-            print(rows[-1], flush=True)
-            with (args.out / "thin_gap_ghosts.csv").open("w", newline="") as fh:  # rewritten whole after each run
-                w = csv.DictWriter(fh, fieldnames=list(rows[0]))
-                w.writeheader()
-                w.writerows(rows)
+def plot(rows: list[dict], path: Path) -> None:
+    """Mean die pressure at 20% squeeze against the layers across the gap, both die models."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -111,15 +96,42 @@ def main() -> None:
     fig, ax = plt.subplots(figsize=(6.5, 4.2))
     for model, style in (("flat", "o-"), ("mesh", "s--")):
         sel = [r for r in rows if r["model"] == model]
-        ax.plot([r["layers"] for r in sel], [1e-6 * r["mean_pressure_Pa_at_20pct"] for r in sel], style,
-                label={"flat": "images across both dies (flat ghost dies)",
-                       "mesh": "one tangent plane per particle (ghost mesh dies)"}[model])  # fmt: skip
+        ax.plot([int(r["layers"]) for r in sel], [1e-6 * float(r["mean_pressure_Pa_at_20pct"]) for r in sel], style,
+                label={"flat": "flat ghost dies (images across both dies)",
+                       "mesh": "ghost mesh dies (a tangent plane on each die within a support)"}[model])  # fmt: skip
     ax.set_xlabel("particle layers across the 1.5 mm gap")
     ax.set_ylabel("mean die pressure at 20% squeeze [MPa]")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(args.out / "thin_gap_ghosts.png", dpi=120)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--layers", type=int, nargs="+", default=[2, 3, 4, 6], help="particle layers across the gap")
+    ap.add_argument("--mu", type=float, default=0.1, help="Coulomb friction coefficient on both dies")
+    ap.add_argument("--device", default="cpu")
+    ap.add_argument("--out", type=Path, default=Path("results/thin_gap"))
+    ap.add_argument("--plot-only", action="store_true", help="no runs: redo the plot from OUT/thin_gap_ghosts.csv")
+    args = ap.parse_args()
+    args.out.mkdir(parents=True, exist_ok=True)
+    table = args.out / "thin_gap_ghosts.csv"
+    if args.plot_only:
+        with table.open() as fh:
+            plot(list(csv.DictReader(fh)), args.out / "thin_gap_ghosts.png")
+        return
+    rows = []
+    for n in args.layers:
+        for model in ("flat", "mesh"):
+            rows.append(squeeze(n, model, args.mu, args.device))
+            print(rows[-1], flush=True)
+            with table.open("w", newline="") as fh:  # rewritten whole after each run
+                w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+                w.writeheader()
+                w.writerows(rows)
+    plot(rows, args.out / "thin_gap_ghosts.png")
 
 
 if __name__ == "__main__":
