@@ -53,11 +53,9 @@ def test_particles_inside_a_die_are_refused(copper):
 
 
 def _box_surface():
-    import numpy as np
+    from warp_sph.dies import box_surface
 
-    pts = np.array([[i, j, k] for i in (0.0, 1e-2) for j in (0.0, 1e-2) for k in (-1e-2, 0.0)])
-    quads = [(0, 1, 3, 2), (4, 6, 7, 5), (0, 4, 5, 1), (2, 3, 7, 6), (0, 2, 6, 4), (1, 5, 7, 3)]
-    return pts, np.array([t for a, b, c, d in quads for t in ((a, b, c), (a, c, d))])
+    return box_surface((0.0, 0.0, -1e-2), (1e-2, 1e-2, 0.0))
 
 
 def test_bad_die_meshes_are_refused(tmp_path, copper):

@@ -8,16 +8,12 @@ import warp as wp
 
 import warp_sph as ws
 from kernels import contact
-from warp_sph.dies import FlatDie
+from warp_sph.dies import FlatDie, box_surface
 
 
 def box_mesh(lo, hi):
     """A closed, outward-oriented box surface (8 points, 12 triangles) [m]."""
-    lo, hi = np.asarray(lo, float), np.asarray(hi, float)
-    pts = np.array([[(lo, hi)[i][0], (lo, hi)[j][1], (lo, hi)[k][2]] for i in (0, 1) for j in (0, 1) for k in (0, 1)])
-    quads = [(0, 1, 3, 2), (4, 6, 7, 5), (0, 4, 5, 1), (2, 3, 7, 6), (0, 2, 6, 4), (1, 5, 7, 3)]
-    tri = [t for a, b, c, d in quads for t in ((a, b, c), (a, c, d))]
-    return pts, np.array(tri, dtype=np.int32)
+    return box_surface(lo, hi)
 
 
 def die_struct(kind, mu, die_velocity, reach=2e-3):

@@ -26,13 +26,11 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
-
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 import warp_sph as ws  # noqa: E402
-from warp_sph.dies import FlatDie, MeshDie  # noqa: E402
+from warp_sph.dies import FlatDie, MeshDie, box_surface  # noqa: E402
 from warp_sph.runner import smoothstep_ramp  # noqa: E402
 
 GAP = 1.5e-3  # [m] the hub's flash land
@@ -40,14 +38,6 @@ HALF_WIDTH = 6.0e-3  # [m] of the quarter slab
 SPEED = 10.0  # [m/s]
 RAMP = 20e-6  # [s]
 REDUCTIONS = (0.05, 0.10, 0.15, 0.20)
-
-
-def box_surface(lo, hi) -> tuple[np.ndarray, np.ndarray]:
-    """A closed, outward-oriented box surface (8 points, 12 triangles) [m]."""
-    lo, hi = np.asarray(lo, float), np.asarray(hi, float)
-    pts = np.array([[(lo, hi)[i][0], (lo, hi)[j][1], (lo, hi)[k][2]] for i in (0, 1) for j in (0, 1) for k in (0, 1)])
-    quads = [(0, 1, 3, 2), (4, 6, 7, 5), (0, 4, 5, 1), (2, 3, 7, 6), (0, 2, 6, 4), (1, 5, 7, 3)]
-    return pts, np.array([t for a, b, c, d in quads for t in ((a, b, c), (a, c, d))], dtype=np.int32)
 
 
 def squeeze(layers: int, model: str, mu: float, device: str) -> dict:

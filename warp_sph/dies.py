@@ -109,6 +109,15 @@ def velocity_table(times: Sequence[float], velocities: Sequence[Sequence[float]]
     return v
 
 
+def box_surface(lo: Sequence[float], hi: Sequence[float]) -> tuple[np.ndarray, np.ndarray]:
+    """A closed, outward-oriented box surface from corner ``lo`` to corner ``hi`` [m]: 8 points [m] and 12
+    triangles, e.g. ``MeshDie("top", box_surface((-0.1, -0.1, 0.02), (0.1, 0.1, 0.05)))``, a flat-faced die."""
+    lo, hi = np.asarray(lo, float), np.asarray(hi, float)
+    pts = np.array([[(lo, hi)[i][0], (lo, hi)[j][1], (lo, hi)[k][2]] for i in (0, 1) for j in (0, 1) for k in (0, 1)])
+    quads = [(0, 1, 3, 2), (4, 6, 7, 5), (0, 4, 5, 1), (2, 3, 7, 6), (0, 2, 6, 4), (1, 5, 7, 3)]
+    return pts, np.array([t for a, b, c, d in quads for t in ((a, b, c), (a, c, d))], dtype=np.int32)
+
+
 @dataclass
 class MeshDie:
     """A rigid die of any shape: a closed triangle surface (STL, OBJ, PLY... read by meshio), moved
