@@ -127,6 +127,62 @@ def inside_die(slot: wp.int32, x: wp.vec3d, die0: MeshDie, die1: MeshDie) -> wp.
     return phi < wp.float64(0.0)
 
 
+@wp.func
+def append_images_across_plane(
+    a: wp.int32,
+    slot: wp.int32,
+    n: wp.int32,
+    grid: wp.uint64,
+    X: wp.array(dtype=wp.vec3d),
+    radius: wp.float64,
+    planes: MirrorPlanes,
+    die0: MeshDie,
+    die1: MeshDie,
+    capacity: wp.int32,
+    neighbours: wp.array2d(dtype=wp.int32),
+) -> wp.int32:
+    """Append to a's list (holding n entries) the images across a's tangent plane (c_a, n_a) on ghost mesh die
+    ``slot``: every particle b (and each of its symmetry-plane images y_b) on the workpiece side of the plane whose
+    reflection R_a (y_b - c_a) + c_a lies within the support of X_a and inside that die's solid (at an edge of a die
+    the reflections that would fall outside it, in front of a free surface, are left out). Returns the new count
+    (which may exceed ``capacity``: an overflow, grown by the caller)."""
+    xa = X[a]
+    ca = planes.die_point[a, slot]
+    na = planes.die_normal[a, slot]
+    q0 = reflect_across(xa, ca, na)
+    tiny = wp.float64(1.0e-9) * radius
+    flat = planes.die_flat[a, slot]  # within this distance of c_a the die is the plane: images behind it are inside
+    shallow = wp.float64(2.0) * FLAT_TOL * radius  # twice the flatness tolerance of die_flat_radius
+    for code in range(64):
+        if image_code_valid(code, planes):
+            r = code & 7
+            s = wp.vec3d(
+                wp.float64(1 - 2 * (r & 1)),
+                wp.float64(1 - 2 * ((r >> 1) & 1)),
+                wp.float64(1 - 2 * ((r >> 2) & 1)),
+            )
+            c = plane_value(code >> 3, planes.offset, planes.offset_hi)
+            q = reflect_point(s, q0, c)  # the images of b near a are the b near this point
+            if wp.length(q - xa) < wp.float64(2.0) * radius:
+                query = wp.hash_grid_query(grid, q, radius)
+                b = int(0)
+                while wp.hash_grid_query_next(query, b):
+                    y = reflect_point(s, X[b], c)
+                    depth = wp.dot(y - ca, na)
+                    if depth > wp.float64(0.0):
+                        img = reflect_across(y, ca, na)
+                        d = wp.length(img - xa)
+                        if d < radius and d > tiny:
+                            inside = depth > shallow and wp.length(img - ca) < flat
+                            if not inside:
+                                inside = inside_die(slot, img, die0, die1)  # the mesh query
+                            if inside:
+                                if n < capacity:
+                                    neighbours[a, n] = pack_neighbour(b | DIE_IMAGE_FLAG, code | (slot << 3))
+                                n += 1
+    return n
+
+
 @wp.kernel
 def append_die_images(
     grid: wp.uint64,
@@ -140,52 +196,16 @@ def append_die_images(
     count: wp.array(dtype=wp.int32),
     max_count: wp.array(dtype=wp.int32),
 ):
-    """Append the images across ghost mesh dies to the lists of :func:`build_neighbour_list`: for a particle a
-    with a die tangent plane (c_a, n_a) (on each ghost mesh die within its reach: one or two), every particle b
-    (and each of its symmetry-plane images y_b) on the workpiece side of that plane whose reflection
-    R_a (y_b - c_a) + c_a lies within the support of X_a and inside that die's solid (at an edge of a die the
-    reflections that would fall outside it, in front of a free surface, are left out). ``die0``, ``die1``: the
-    ghost mesh dies of slots 0 and 1 at t_n (die1 = die0 when there is one)."""
+    """Append the images across ghost mesh dies to the lists of :func:`build_neighbour_list`: for a particle a,
+    :func:`append_images_across_plane` for each of its tangent planes (one on each ghost mesh die within its
+    reach: none, one or two). ``die0``, ``die1``: the ghost mesh dies of slots 0 and 1 at t_n (die1 = die0 when
+    there is one)."""
     a = wp.tid()
     if planes.die_planes[a] == 0:
         return
-    xa = X[a]
     n = count[a]
-    tiny = wp.float64(1.0e-9) * radius
-    shallow = wp.float64(2.0) * FLAT_TOL * radius  # twice the flatness tolerance of die_flat_radius
     for slot in range(planes.mesh_dies):
         if has_die_plane(planes, a, slot):
-            ca = planes.die_point[a, slot]
-            na = planes.die_normal[a, slot]
-            flat = planes.die_flat[a, slot]  # within this distance of c_a the die is the plane: images behind it
-            q0 = reflect_across(xa, ca, na)  # are inside
-            for code in range(64):
-                if image_code_valid(code, planes):
-                    r = code & 7
-                    s = wp.vec3d(
-                        wp.float64(1 - 2 * (r & 1)),
-                        wp.float64(1 - 2 * ((r >> 1) & 1)),
-                        wp.float64(1 - 2 * ((r >> 2) & 1)),
-                    )
-                    c = plane_value(code >> 3, planes.offset, planes.offset_hi)
-                    q = reflect_point(s, q0, c)  # the images of b near a are the b near this point
-                    if wp.length(q - xa) < wp.float64(2.0) * radius:
-                        query = wp.hash_grid_query(grid, q, radius)
-                        b = int(0)
-                        while wp.hash_grid_query_next(query, b):
-                            y = reflect_point(s, X[b], c)
-                            depth = wp.dot(y - ca, na)
-                            if depth > wp.float64(0.0):
-                                img = reflect_across(y, ca, na)
-                                d = wp.length(img - xa)
-                                if d < radius and d > tiny:
-                                    inside = depth > shallow and wp.length(img - ca) < flat
-                                    if not inside:
-                                        inside = inside_die(slot, img, die0, die1)  # the mesh query
-                                    if inside:
-                                        if n < capacity:
-                                            neighbours[a, n] = pack_neighbour(b | DIE_IMAGE_FLAG,
-                                                                              code | (slot << 3))  # fmt: skip
-                                        n += 1
+            n = append_images_across_plane(a, slot, n, grid, X, radius, planes, die0, die1, capacity, neighbours)
     count[a] = wp.min(n, capacity)
     wp.atomic_max(max_count, 0, n)
