@@ -248,7 +248,7 @@ Z)  # session 10 -> 11, resumable (BUDGET seconds a call): issue 5's closing for
     # their four snapshot .npz files (and their PNGs, matplotlib being there); then the plate at
     # dx = 1 mm through its stroke, the necking bar at r0/32. One archive per run (at most eight files of 16 MiB).
   resumable
-  for dx in 5e-4 1e-3 6.25e-4 4e-4; do
+  for dx in 5e-4 6.25e-4 1e-3 4e-4; do   # session 11: 0.625 mm before 1 mm (1 mm runs on the CPU too)
     run1 hub2_dx${dx}_floor0.5 python scenes/complex_die_forging.py --device cuda:0 --dx $dx --time-scale 100 \
       --ghost-dies --cfl-floor 0.5 --history-every 50
   done
