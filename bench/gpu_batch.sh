@@ -244,15 +244,16 @@ W)  # session 9: what issues 5, 7 and 3 still lack, most needed first, resumable
   (cd $d && tar czf "$OUT/runs.tgz" --exclude='checkpoint.npz' --exclude='*.png' *) ;;
 Z)  # session 10 -> 11, resumable (BUDGET seconds a call): issue 5's closing force with a tangent plane on each die
     # (commit c90baca; docs/VALIDATION.md §5): the hub at dx = 0.5 mm (65 088 particles, ~6.5 min of an H200) and
-    # 1 mm (~2 min), then 0.625 mm (~4 min) and 0.4 mm (~127 000 particles, ~16 min), all with the P-30 floor and
-    # their four snapshot .npz files (and their PNGs, matplotlib being there); then the plate at
-    # dx = 1 mm through its stroke, the necking bar at r0/32. One archive per run (at most eight files of 16 MiB).
+    # 0.625 mm (~4 min), all with the P-30 floor and their four snapshot .npz files (and their PNGs, matplotlib being
+    # there); then the plate at dx = 1 mm through its stroke, the hub at 0.4 mm (~127 000 particles, ~16 min), the
+    # necking bar at r0/32. One archive per run (at most eight files of 16 MiB).
   resumable
-  for dx in 5e-4 6.25e-4 1e-3 4e-4; do   # session 11: 0.625 mm before 1 mm (1 mm runs on the CPU too)
-    run1 hub2_dx${dx}_floor0.5 python scenes/complex_die_forging.py --device cuda:0 --dx $dx --time-scale 100 \
-      --ghost-dies --cfl-floor 0.5 --history-every 50
-  done
+  # session 11: 1 mm ran on the CPU (two planes, full stroke), so the GPU runs 0.5 and 0.625 mm, the plate, then 0.4 mm
+  hub2() { run1 hub2_dx${1}_floor0.5 python scenes/complex_die_forging.py --device cuda:0 --dx $1 --time-scale 100 \
+      --ghost-dies --cfl-floor 0.5 --history-every 50; }
+  hub2 5e-4; hub2 6.25e-4
   run1 plate_dx1_mu0.1 python scenes/plate_forging.py --device cuda:0 --dx 1e-3 --time-scale 100 --mu 0.1
+  hub2 4e-4
   run1 necking_n32_ts10 python scenes/necking_bar.py --device cuda:0 --dx $(python -c "print(6.413e-3/32)") --time-scale 10
   tail -n 3 $d/*.log > "$OUT/tails.txt"
   for r in $d/*/; do n=$(basename "$r")
