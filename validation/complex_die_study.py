@@ -16,6 +16,7 @@ import argparse
 import csv
 import json
 import math
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -30,6 +31,7 @@ import complex_die_forging as cd  # noqa: E402
 
 from warp_sph.io import read_history  # noqa: E402
 
+RUN_NAME = re.compile(r"dx(\d+)um(?:_(\w+))?")  # a run folder: spacing in micrometres, optional variant tag
 STROKES = tuple(cd.STROKE * t / cd.DURATION for t in cd.PAPER_TIMES)  # [m] 4.17, 8.33, 12.50, 16.665 mm
 
 
@@ -58,13 +60,14 @@ def _at(h: dict[str, np.ndarray], key: str, s: float, scale: float = 1.0) -> flo
 
 
 def table(args: argparse.Namespace) -> None:
-    """Tabulate every OUT/dx*um run into OUT/complex_die_study.csv and plot OUT/complex_die_study.png."""
-    runs = sorted((p for p in args.out.glob("dx*um") if (p / "history.csv").is_file()),
-                  key=lambda p: -int(p.name[2:-2]))  # fmt: skip
+    """Tabulate every OUT/dx<um>um[_TAG] run into OUT/complex_die_study.csv and plot OUT/complex_die_study.png
+    (TAG, e.g. ``one_plane``, names a variant of the same spacing in the table and the legend)."""
+    runs = sorted((p for p in args.out.glob("dx*um*") if RUN_NAME.fullmatch(p.name) and (p / "history.csv").is_file()),
+                  key=lambda p: (-int(RUN_NAME.fullmatch(p.name)[1]), p.name))  # fmt: skip
     rows, curves = [], []
     for d in runs:
         h = read_history(d / "history.csv")
-        dx = 1e-6 * int(d.name[2:-2])
+        dx = 1e-6 * int(RUN_NAME.fullmatch(d.name)[1])
         row: dict[str, object] = {"case": d.name, "dx_mm": 1e3 * dx}
         summary = d / "summary.json"
         if summary.is_file():
@@ -89,7 +92,8 @@ def table(args: argparse.Namespace) -> None:
         row["max_ke_over_ie_after_contact"] = float(h["ke_over_ie"][after].max()) if after.any() else math.nan
         row["max_volume_change"] = float(np.abs(h["total_volume"] / h["total_volume"][0] - 1).max())
         rows.append(row)
-        curves.append((d.name, dx, h))
+        tag = RUN_NAME.fullmatch(d.name)[2]
+        curves.append((f"dx = {1e3 * dx:g} mm" + (f" ({tag.replace('_', ' ')})" if tag else ""), dx, h))
     if not rows:
         print(f"no runs with a history.csv under {args.out}")
         return
@@ -105,12 +109,12 @@ def table(args: argparse.Namespace) -> None:
 
     fig, (a1, a4, a2) = plt.subplots(1, 3, figsize=(15, 4.2))
     a3 = a2.twinx()
-    for k, (_, dx, h) in enumerate(curves):
+    for k, (name, _, h) in enumerate(curves):
         s = 1e3 * h["stroke"]
-        a1.plot(s, 1e-6 * h["die_force"], f"C{k}-", label=f"dx = {1e3 * dx:g} mm")
-        a4.semilogy(s, 1e-6 * h["die_force"], f"C{k}-", label=f"dx = {1e3 * dx:g} mm")
-        a2.plot(s, h["fill_fraction"], f"C{k}-", label=f"fill, dx = {1e3 * dx:g} mm")
-        a3.plot(s, 1e9 * h["flash_volume"], f"C{k}--", label=f"flash, dx = {1e3 * dx:g} mm")
+        a1.plot(s, 1e-6 * h["die_force"], f"C{k}-", label=name)
+        a4.semilogy(s, 1e-6 * h["die_force"], f"C{k}-", label=name)
+        a2.plot(s, h["fill_fraction"], f"C{k}-", label=f"fill, {name}")
+        a3.plot(s, 1e9 * h["flash_volume"], f"C{k}--", label=f"flash, {name}")
     for s in STROKES:
         a1.axvline(1e3 * s, color="0.8", lw=0.6)
     a1.set_xlabel("stroke [mm]")
