@@ -3,7 +3,9 @@
     python validation/complex_die_study.py run --device cuda:0 --dx 1e-3 5e-4 --out results/complex_die
     python validation/complex_die_study.py table --out results/complex_die     # CSV + plot from the runs
 
-Each run goes to OUT/dx<micrometres>um (e.g. OUT/dx1000um). Writes OUT/complex_die_study.csv (one row per
+Each run goes to OUT/dx<micrometres>um (e.g. OUT/dx1000um); `table` also reads OUT/dx<micrometres>um_TAG folders as
+variants of a spacing (e.g. dx1000um_one_plane), named by TAG in the table and the legend.
+Writes OUT/complex_die_study.csv (one row per
 resolution: particles, steps, wall time, the top-die force [MN], fill fraction and flash volume [mm^3] at the
 die strokes of the paper's times t = 0.025, 0.05, 0.075, 0.1 s, and the robustness monitors: min neighbours,
 max cond(L), min particle spacing / dx, max penetration / dx, energy balance error, max KE/IE after contact)
@@ -67,7 +69,8 @@ def table(args: argparse.Namespace) -> None:
     rows, curves = [], []
     for d in runs:
         h = read_history(d / "history.csv")
-        dx = 1e-6 * int(RUN_NAME.fullmatch(d.name)[1])
+        um, tag = RUN_NAME.fullmatch(d.name).groups()
+        dx = 1e-6 * int(um)
         row: dict[str, object] = {"case": d.name, "dx_mm": 1e3 * dx}
         summary = d / "summary.json"
         if summary.is_file():
@@ -92,7 +95,6 @@ def table(args: argparse.Namespace) -> None:
         row["max_ke_over_ie_after_contact"] = float(h["ke_over_ie"][after].max()) if after.any() else math.nan
         row["max_volume_change"] = float(np.abs(h["total_volume"] / h["total_volume"][0] - 1).max())
         rows.append(row)
-        tag = RUN_NAME.fullmatch(d.name)[2]
         curves.append((f"dx = {1e3 * dx:g} mm" + (f" ({tag.replace('_', ' ')})" if tag else ""), dx, h))
     if not rows:
         print(f"no runs with a history.csv under {args.out}")
