@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # GPU batches (each fits one device call of 600 s). Run after sourcing .gpu/b/install.sh, or with
-# PYTHONPATH=/tmp/wsph/site:$PWD on a warm machine.  Usage: bash bench/gpu_batch.sh A|B|...|N
+# PYTHONPATH=/tmp/wsph/site:$PWD on a warm machine.  Usage: bash bench/gpu_batch.sh A|B|...|Z|AB
 # Every piece has its own timeout and writes into $OUT as it goes, so a cut-off call still returns data.
 # (Batches before session 6 ran scenes/taylor_bar.py with its old defaults, --face wall --reference-interval 1.)
 set -o pipefail
@@ -258,6 +258,27 @@ Z)  # session 10 -> 11, resumable (BUDGET seconds a call): issue 5's closing for
   tail -n 3 $d/*.log > "$OUT/tails.txt"
   for r in $d/*/; do n=$(basename "$r")
     (cd $d && tar czf "$OUT/$n.tgz" --exclude='checkpoint.npz' --exclude='*.vtu' "$n" "$n.log"); done ;;
+AB) # session 12 -> 13, resumable (BUDGET seconds a call): issue 5 was met (0.5 / 0.625 mm); issue 3 needs the neck
+    # at a third fine spacing: the necking bar at r0/24, time scale 3 (~48 000 particles, ~450 000 steps, ~15 min), then
+    # r0/16 at time scale 1 (~900 000 steps), then the hub at 0.4 mm (confirmation of issue 5). A run not finished when
+    # a call ends sends its checkpoint and history back in 15 MiB parts ($OUT/ckpt_NAME.tgz.part-aa, -ab, ...);
+    # kept here under .gpu/ckpt/ (git-ignored) and carried up next session (carry [".gpu/ckpt"], 64 MiB at most:
+    # r0/24 ~26 MB, r0/16 ~8 MB; the hub at 0.4 mm, ~70 MB, does not fit), the run resumes from it.
+  resumable
+  for c in .gpu/ckpt/ckpt_*.tgz.part-aa; do [ -f "$c" ] || continue; n=${c#.gpu/ckpt/ckpt_}; n=${n%.tgz.part-aa}
+    [ -f $d/$n/checkpoint.npz ] || { cat .gpu/ckpt/ckpt_$n.tgz.part-* | tar xz -C $d && echo "resumed $n from .gpu/ckpt"; }
+  done
+  necking() { run1 necking_n$1_ts$2 python scenes/necking_bar.py --device cuda:0 --dx $(python -c "print(6.413e-3/$1)") \
+      --time-scale $2; }
+  necking 24 3; necking 16 1
+  run1 hub2_dx4e-4_floor0.5 python scenes/complex_die_forging.py --device cuda:0 --dx 4e-4 --time-scale 100 \
+    --ghost-dies --cfl-floor 0.5 --history-every 50
+  tail -n 3 $d/*.log > "$OUT/tails.txt"
+  for r in $d/*/; do n=$(basename "$r")
+    (cd $d && tar czf "$OUT/$n.tgz" --exclude='checkpoint.npz' --exclude='*.vtu' "$n" "$n.log")
+    if [ -f $r/checkpoint.npz ] && ! grep -qs '"completed"' $r/summary.json; then
+      (cd $d && tar cz "$n/checkpoint.npz" "$n/history.csv" | split -b 15M - "$OUT/ckpt_$n.tgz.part-"); fi
+  done ;;
 Y)  # session 10: a block of lanes per particle in the neighbour passes (prediction in PERFORMANCE.md) on the 1e6
     # block, the identity check with lanes, then batch W (hub dx 0.5 mm, plate dx 1 mm, necking r0/32) with the
     # faster setting (LANES) for the rest of BUDGET. Ran with commit 92bd82f (the lever, measured 1.7x slower and

@@ -4,7 +4,8 @@
     python validation/necking_study.py table --out results/necking     # CSV + plot from the runs
 
 Writes OUT/necking_study.csv (one row per resolution: r/r0 at u = 2, 4, 5, 6, 7 mm, peak force
-and where it occurs, with the FE reference in the first row) and OUT/necking_study.png.
+and where it occurs, with the FE reference in the first row; where the history has them, the upwind
+dissipation over the plastic work put in between 4-5, 5-6 and 6-7 mm) and OUT/necking_study.png.
 """
 
 from __future__ import annotations
@@ -75,6 +76,11 @@ def table(args: argparse.Namespace) -> None:
             for U in (6.0, 7.0):
                 if u[-1] >= U - 1e-9:
                     extra[f"r_over_r0_stretch_at_{U:g}mm"] = float(np.interp(U, u, rs))
+        if "numerical_dissipation" in h:  # the upwind terms' share of the plastic work put in over each millimetre
+            for a, b in ((4.0, 5.0), (5.0, 6.0), (6.0, 7.0)):
+                if u[-1] >= b - 1e-9:
+                    dn, dw = (np.interp([a, b], u, h[k]) for k in ("numerical_dissipation", "plastic_work"))
+                    extra[f"upwind_over_plastic_work_{a:g}_{b:g}mm"] = float((dn[1] - dn[0]) / (dw[1] - dw[0]))
         ref_r = np.interp(u, ref["end_displacement_mm"], ref["r_over_r0"])
         extra["max_curve_error"] = float(np.max(np.abs(r - ref_r) / ref_r))
         label = f"r0/{n}" + (f", time scale {ts:g}" if ts is not None else "")
