@@ -78,7 +78,7 @@ def table(args: argparse.Namespace) -> None:
                     extra[f"r_over_r0_stretch_at_{U:g}mm"] = float(np.interp(U, u, rs))
         if "numerical_dissipation" in h:  # the upwind terms' share of the plastic work put in over each millimetre
             for a, b in ((4.0, 5.0), (5.0, 6.0), (6.0, 7.0)):
-                if u[-1] >= b - 1e-9:
+                if u[-1] >= b - 5e-3:  # a history thinned to every n-th row may stop a few um short of 7 mm
                     dn, dw = (np.interp([a, b], u, h[k]) for k in ("numerical_dissipation", "plastic_work"))
                     extra[f"upwind_over_plastic_work_{a:g}_{b:g}mm"] = float((dn[1] - dn[0]) / (dw[1] - dw[0]))
         ref_r = np.interp(u, ref["end_displacement_mm"], ref["r_over_r0"])
