@@ -94,6 +94,12 @@ def parser():
         "and the bar tears at 2.5-3 mm instead of necking; docs/VALIDATION.md)",
     )
     p.add_argument(
+        "--no-momentum-dissipation",
+        action="store_true",
+        help="switch the upwind momentum term D^p off (a diagnostic of how much it holds the neck back, "
+        "docs/VALIDATION.md section 3; the method needs it against zig-zag modes)",
+    )
+    p.add_argument(
         "--reference-interval",
         type=int,
         default=0,
@@ -132,6 +138,7 @@ def build(args) -> tuple[ws.Simulation, float, callable]:
     settings = ws.SolverSettings(
         device=args.device,
         volume_dissipation=args.volume_dissipation,
+        momentum_dissipation=not args.no_momentum_dissipation,
         h_over_dx=args.h_over_dx,
         reference_interval=args.reference_interval,
         mass_scaling=args.mass_scaling,
