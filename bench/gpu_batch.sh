@@ -259,8 +259,9 @@ Z)  # session 10 -> 11, resumable (BUDGET seconds a call): issue 5's closing for
   for r in $d/*/; do n=$(basename "$r")
     (cd $d && tar czf "$OUT/$n.tgz" --exclude='checkpoint.npz' --exclude='*.vtu' "$n" "$n.log"); done ;;
 AB) # session 12 -> 13, resumable (BUDGET seconds a call): issue 5 was met (0.5 / 0.625 mm); issue 3 needs the neck
-    # at a third fine spacing: the necking bar at r0/24, time scale 3 (~48 000 particles, ~450 000 steps, ~15 min), then
-    # r0/16 at time scale 1 (~900 000 steps), then the hub at 0.4 mm (confirmation of issue 5). A run not finished when
+    # at a fine spacing and a slow pull (at time scale 1 r0/6 and r0/8 follow FE within ~2% to 6 mm on the CPU,
+    # VALIDATION section 3): the necking bar at r0/16, time scale 1 (~840 000 steps, ~21 min), then r0/24 at time
+    # scale 3 (~48 000 particles, ~450 000 steps, ~15 min), then the hub at 0.4 mm (confirmation of issue 5). A run not finished when
     # a call ends sends its checkpoint and history back in 15 MiB parts ($OUT/ckpt_NAME.tgz.part-aa, -ab, ...);
     # kept here under .gpu/ckpt/ (git-ignored) and carried up next session (carry [".gpu/ckpt"], 64 MiB at most:
     # r0/24 ~26 MB, r0/16 ~8 MB; the hub at 0.4 mm, ~70 MB, does not fit), the run resumes from it.
@@ -270,7 +271,7 @@ AB) # session 12 -> 13, resumable (BUDGET seconds a call): issue 5 was met (0.5 
   done
   necking() { run1 necking_n$1_ts$2 python scenes/necking_bar.py --device cuda:0 --dx $(python -c "print(6.413e-3/$1)") \
       --time-scale $2; }
-  necking 24 3; necking 16 1
+  necking 16 1; necking 24 3
   run1 hub2_dx4e-4_floor0.5 python scenes/complex_die_forging.py --device cuda:0 --dx 4e-4 --time-scale 100 \
     --ghost-dies --cfl-floor 0.5 --history-every 50
   tail -n 3 $d/*.log > "$OUT/tails.txt"
