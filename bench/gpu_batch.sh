@@ -269,9 +269,11 @@ AB) # session 12 -> 13, resumable (BUDGET seconds a call): issue 5 was met (0.5 
   for c in .gpu/ckpt/ckpt_*.tgz.part-aa; do [ -f "$c" ] || continue; n=${c#.gpu/ckpt/ckpt_}; n=${n%.tgz.part-aa}
     [ -f $d/$n/checkpoint.npz ] || { cat .gpu/ckpt/ckpt_$n.tgz.part-* | tar xz -C $d && echo "resumed $n from .gpu/ckpt"; }
   done
-  necking() { run1 necking_n$1_ts$2 python scenes/necking_bar.py --device cuda:0 --dx $(python -c "print(6.413e-3/$1)") \
-      --time-scale $2; }
-  necking 16 1; necking 24 3
+  # at time scale 1 the P-30 step falls 25-fold by 6.7 mm (closest pairs in the neck; r0/6, CPU): the P-30 floor
+  # at 0.5 dx first checked against the r0/16, time scale 3 run without it (0.390 at 7 mm, H100), then used
+  necking() { run1 necking_n$1_ts$2$3 python scenes/necking_bar.py --device cuda:0 --dx $(python -c "print(6.413e-3/$1)") \
+      --time-scale $2 ${3:+--cfl-floor 0.5}; }
+  necking 16 3 _floor0.5; necking 16 1 _floor0.5; necking 24 3 _floor0.5
   run1 hub2_dx4e-4_floor0.5 python scenes/complex_die_forging.py --device cuda:0 --dx 4e-4 --time-scale 100 \
     --ghost-dies --cfl-floor 0.5 --history-every 50
   tail -n 3 $d/*.log > "$OUT/tails.txt"
