@@ -262,8 +262,8 @@ AB) # session 12 -> 13, resumable (BUDGET seconds a call): issue 5 was met (0.5 
     # at a fine spacing and a slow pull (at time scale 1 r0/6 and r0/8 follow FE within ~2% to 6 mm on the CPU,
     # VALIDATION section 3): the necking bar at r0/16, time scale 3 with the P-30 floor (its check, ~3 min), then
     # time scale 1 (~840 000 steps without the floor, ~21 min), then r0/24 at time scale 3 (~48 000 particles,
-    # ~15 min), then the hub at 0.4 mm (confirmation of issue 5). A run not finished when a call ends sends its checkpoint and history back in 15 MiB parts ($OUT/ckpt_NAME.tgz.part-aa, -ab, ...);
-    # kept here under .gpu/ckpt/ (git-ignored) and carried up next session (carry [".gpu/ckpt"], 64 MiB at most:
+    # ~15 min), then the hub at 0.4 mm (confirmation of issue 5). A run not finished when a call ends sends its
+    # checkpoint and history back in 15 MiB parts ($OUT/ckpt_NAME.tgz.part-aa, -ab, ...); kept here under .gpu/ckpt/ (git-ignored) and carried up next session (carry [".gpu/ckpt"], 64 MiB at most:
     # r0/24 ~26 MB, r0/16 ~8 MB; the hub at 0.4 mm, ~70 MB, does not fit), the run resumes from it.
   resumable
   for c in .gpu/ckpt/ckpt_*.tgz.part-aa; do [ -f "$c" ] || continue; n=${c#.gpu/ckpt/ckpt_}; n=${n%.tgz.part-aa}
