@@ -27,6 +27,9 @@ left() { echo $((end - SECONDS)); }
 run1() { local name=$1; shift; [ -f $d/$name/summary.json ] && grep -q '"completed"' $d/$name/summary.json && return
   local t=$(left); [ $t -lt 30 ] && return; local r=""; [ -f $d/$name/checkpoint.npz ] && r="--resume"
   timeout $t "$@" --frames 0 --quiet --checkpoint-minutes 1 --out $d/$name $r >> $d/$name.log 2>&1; }
+# the hub with a tangent plane on each die and the P-30 floor at 0.5 dx (batches Z, AB), at spacing $1 [m]
+hub2() { run1 hub2_dx${1}_floor0.5 python scenes/complex_die_forging.py --device cuda:0 --dx $1 --time-scale 100 \
+    --ghost-dies --cfl-floor 0.5 --history-every 50; }
 case "$1" in
 A)  # ceilings, elasto-plastic block benchmark, necking resolution study
   timeout 60 python bench/ceilings.py --device cuda:0 2>&1 | tee "$OUT/ceilings.json"
@@ -249,8 +252,6 @@ Z)  # session 10 -> 11, resumable (BUDGET seconds a call): issue 5's closing for
     # necking bar at r0/32. One archive per run (at most eight files of 16 MiB).
   resumable
   # session 11: 1 mm ran on the CPU (two planes, full stroke), so the GPU runs 0.5 and 0.625 mm, the plate, then 0.4 mm
-  hub2() { run1 hub2_dx${1}_floor0.5 python scenes/complex_die_forging.py --device cuda:0 --dx $1 --time-scale 100 \
-      --ghost-dies --cfl-floor 0.5 --history-every 50; }
   hub2 5e-4; hub2 6.25e-4
   run1 plate_dx1_mu0.1 python scenes/plate_forging.py --device cuda:0 --dx 1e-3 --time-scale 100 --mu 0.1
   hub2 4e-4
@@ -274,8 +275,7 @@ AB) # session 12 -> 13, resumable (BUDGET seconds a call): issue 5 was met (0.5 
   necking() { run1 necking_n$1_ts$2$3 python scenes/necking_bar.py --device cuda:0 --dx $(python -c "print(6.413e-3/$1)") \
       --time-scale $2 ${3:+--cfl-floor 0.5}; }
   necking 16 3 _floor0.5; necking 16 1 _floor0.5; necking 24 3 _floor0.5
-  run1 hub2_dx4e-4_floor0.5 python scenes/complex_die_forging.py --device cuda:0 --dx 4e-4 --time-scale 100 \
-    --ghost-dies --cfl-floor 0.5 --history-every 50
+  hub2 4e-4
   tail -n 3 $d/*.log > "$OUT/tails.txt"
   for r in $d/*/; do n=$(basename "$r")
     (cd $d && tar czf "$OUT/$n.tgz" --exclude='checkpoint.npz' --exclude='*.vtu' "$n" "$n.log")
