@@ -30,6 +30,22 @@ run1() { local name=$1; shift; [ -f $d/$name/summary.json ] && grep -q '"complet
 # the hub with a tangent plane on each die and the P-30 floor at 0.5 dx (batches Z, AB), at spacing $1 [m]
 hub2() { run1 hub2_dx${1}_floor0.5 python scenes/complex_die_forging.py --device cuda:0 --dx $1 --time-scale 100 \
     --ghost-dies --cfl-floor 0.5 --history-every 50; }
+# runs resumed from checkpoints carried up as .gpu/ckpt/ckpt_NAME.tgz.part-* (batches AB, AC)
+restore_ckpt() { for c in .gpu/ckpt/ckpt_*.tgz.part-aa; do [ -f "$c" ] || continue; n=${c#.gpu/ckpt/ckpt_}
+    n=${n%.tgz.part-aa}
+    [ -f $d/$n/checkpoint.npz ] || { cat .gpu/ckpt/ckpt_$n.tgz.part-* | tar xz -C $d && echo "resumed $n from .gpu/ckpt"; }
+  done; }
+# every run folder back as NAME.tgz (no checkpoints, no frames); an unfinished run's checkpoint and history as
+# $OUT/ckpt_NAME.tgz.part-aa, -ab, ... (15 MiB parts), to be kept in .gpu/ckpt/ and carried up next session
+send_back() { tail -n 3 $d/*.log > "$OUT/tails.txt"
+  for r in $d/*/; do n=$(basename "$r")
+    (cd $d && tar czf "$OUT/$n.tgz" --exclude='checkpoint.npz' --exclude='*.vtu' "$n" "$n.log")
+    if [ -f $r/checkpoint.npz ] && ! grep -qs '"completed"' $r/summary.json; then
+      (cd $d && tar cz "$n/checkpoint.npz" "$n/history.csv" | split -b 15M - "$OUT/ckpt_$n.tgz.part-"); fi
+  done; }
+# the necking bar at r0/$1, time scale $2, with the P-30 floor at 0.5 dx when $3 is given (batches AB, AC)
+necking() { run1 necking_n$1_ts$2$3 python scenes/necking_bar.py --device cuda:0 --dx $(python -c "print(6.413e-3/$1)") \
+    --time-scale $2 ${3:+--cfl-floor 0.5}; }
 case "$1" in
 A)  # ceilings, elasto-plastic block benchmark, necking resolution study
   timeout 60 python bench/ceilings.py --device cuda:0 2>&1 | tee "$OUT/ceilings.json"
@@ -266,22 +282,19 @@ AB) # session 12 -> 13, resumable (BUDGET seconds a call): issue 5 was met (0.5 
     # ~15 min), then the hub at 0.4 mm (confirmation of issue 5). A run not finished when a call ends sends its
     # checkpoint and history back in 15 MiB parts ($OUT/ckpt_NAME.tgz.part-aa, -ab, ...); kept here under .gpu/ckpt/ (git-ignored) and carried up next session (carry [".gpu/ckpt"], 64 MiB at most:
     # r0/24 ~26 MB, r0/16 ~8 MB; the hub at 0.4 mm, ~70 MB, does not fit), the run resumes from it.
-  resumable
-  for c in .gpu/ckpt/ckpt_*.tgz.part-aa; do [ -f "$c" ] || continue; n=${c#.gpu/ckpt/ckpt_}; n=${n%.tgz.part-aa}
-    [ -f $d/$n/checkpoint.npz ] || { cat .gpu/ckpt/ckpt_$n.tgz.part-* | tar xz -C $d && echo "resumed $n from .gpu/ckpt"; }
-  done
+  resumable; restore_ckpt
   # at time scale 1 the P-30 step falls 25-fold by 6.7 mm (closest pairs in the neck; r0/6, CPU): the P-30 floor
   # at 0.5 dx first checked against the r0/16, time scale 3 run without it (0.390 at 7 mm, H100), then used
-  necking() { run1 necking_n$1_ts$2$3 python scenes/necking_bar.py --device cuda:0 --dx $(python -c "print(6.413e-3/$1)") \
-      --time-scale $2 ${3:+--cfl-floor 0.5}; }
   necking 16 3 _floor0.5; necking 16 1 _floor0.5; necking 24 3 _floor0.5
   hub2 4e-4
-  tail -n 3 $d/*.log > "$OUT/tails.txt"
-  for r in $d/*/; do n=$(basename "$r")
-    (cd $d && tar czf "$OUT/$n.tgz" --exclude='checkpoint.npz' --exclude='*.vtu' "$n" "$n.log")
-    if [ -f $r/checkpoint.npz ] && ! grep -qs '"completed"' $r/summary.json; then
-      (cd $d && tar cz "$n/checkpoint.npz" "$n/history.csv" | split -b 15M - "$OUT/ckpt_$n.tgz.part-"); fi
-  done ;;
+  send_back ;;
+AC) # session 13, resumable (BUDGET seconds a call): the resolution study of issue 3 at the slow pull, time scale 1
+    # with the P-30 floor at 0.5 dx: r0/16 (~420 000 steps), r0/12, then r0/24 (~630 000 steps, carried to the next
+    # session through .gpu/ckpt if unfinished). The floor's effect is measured on the CPU at r0/8, time scale 1,
+    # against the run without it (docs/VALIDATION.md section 3).
+  resumable; restore_ckpt
+  for n in 16 12 24; do necking $n 1 _floor0.5; done
+  send_back ;;
 Y)  # session 10: a block of lanes per particle in the neighbour passes (prediction in PERFORMANCE.md) on the 1e6
     # block, the identity check with lanes, then batch W (hub dx 0.5 mm, plate dx 1 mm, necking r0/32) with the
     # faster setting (LANES) for the rest of BUDGET. Ran with commit 92bd82f (the lever, measured 1.7x slower and
