@@ -30,6 +30,7 @@ def regularised_inverse(M: wp.mat33d, cond_limit: wp.float64) -> wp.mat33d:
 @wp.kernel
 def correction_matrix(
     X: wp.array(dtype=wp.vec3d),
+    K: wp.array(dtype=wp.vec3d),
     V: wp.array(dtype=wp.float64),
     neighbours: wp.array2d(dtype=wp.int32),
     count: wp.array(dtype=wp.int32),
@@ -41,16 +42,21 @@ def correction_matrix(
     min_distance: wp.array(dtype=wp.float64),
     n_regularised: wp.array(dtype=wp.int32),
 ):
-    """L_a, its Frobenius condition number |M||L|, and min_b |X_a - X_b| [m]."""
+    """L_a, its Frobenius condition number |M||L|, and min_b |X_a - X_b| [m].
+
+    The kernel is evaluated on the kernel coordinates K (X itself on a uniform lattice; the lattice a graded body
+    was mapped from, see warp_sph.particles.AxialGrading): any weights corrected by L_a give exact gradients of
+    fields linear in X."""
     a = wp.tid()
     xa = X[a]
+    ka = K[a]
     M = wp.mat33d()
     dmin = wp.float64(1.0e30)
     for k in range(count[a]):
         e = neighbours[a, k]
         b = neighbour_index(e)
         d = xa - image_point(e, a, X[b], planes)
-        M += V[b] * wp.outer(wendland_c2_grad(d, h), -d)
+        M += V[b] * wp.outer(wendland_c2_grad(ka - image_point(e, a, K[b], planes), h), -d)
         dmin = wp.min(dmin, wp.length(d))
     min_distance[a] = dmin
     norm_m = frobenius(M)

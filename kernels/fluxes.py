@@ -58,6 +58,7 @@ def momentum_dissipation(
 @wp.kernel
 def conservation_rates(
     X: wp.array(dtype=wp.vec3d),
+    K: wp.array(dtype=wp.vec3d),
     V: wp.array(dtype=wp.float64),
     J_n: wp.array(dtype=wp.float64),
     L: wp.array(dtype=wp.mat33d),
@@ -91,9 +92,13 @@ def conservation_rates(
     Ghost dies (flat: mirror planes flagged in ``planes.dies``; mesh: die images): ghost_force_lo/hi[a] the
     force [N] of the lower/upper die on a (the pair terms with images across it, central + upwind), ghost_power[a] the
     power [W] of the dies on a, central ghost force . die velocity (the upwind part of the die's power is
-    in the dissipation rate, which sums -D . v_a over the ghost pairs too)."""
+    in the dissipation rate, which sums -D . v_a over the ghost pairs too).
+
+    The kernel gradient gw is evaluated on the kernel coordinates K (X itself on a uniform lattice), the pair
+    geometry (reconstruction, normal) on X."""
     a = wp.tid()
     xa = X[a]
+    ka = K[a]
     Va = V[a]
     La = L[a]
     PLa = PL[a]
@@ -113,7 +118,7 @@ def conservation_rates(
         e = neighbours[a, k]
         b = neighbour_index(e)
         dX = image_point(e, a, X[b], planes) - xa
-        gw = wendland_c2_grad(-dX, h_smooth)
+        gw = wendland_c2_grad(ka - image_point(e, a, K[b], planes), h_smooth)
         VV = Va * V[b]
         Lb = image_tensor(e, a, L[b], planes)
         pair = VV * ((PLa + image_tensor(e, a, PL[b], planes)) * gw)

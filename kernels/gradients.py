@@ -14,7 +14,7 @@ wp.set_module_options({"enable_backward": False})
 
 @wp.kernel
 def velocity_and_pressure_gradients(
-    X: wp.array(dtype=wp.vec3d),
+    K: wp.array(dtype=wp.vec3d),
     V: wp.array(dtype=wp.float64),
     L: wp.array(dtype=wp.mat33d),
     neighbours: wp.array2d(dtype=wp.int32),
@@ -26,9 +26,10 @@ def velocity_and_pressure_gradients(
     grad_v: wp.array(dtype=wp.mat33d),
     grad_p: wp.array(dtype=wp.vec3d),
 ):
-    """grad v [1/s] and grad p [Pa/m] in the reference configuration of the step."""
+    """grad v [1/s] and grad p [Pa/m] in the reference configuration of the step (the kernel on the kernel
+    coordinates K: X itself on a uniform lattice)."""
     a = wp.tid()
-    xa = X[a]
+    ka = K[a]
     va = v[a]
     pa = p[a]
     La = L[a]
@@ -37,7 +38,7 @@ def velocity_and_pressure_gradients(
     for k in range(count[a]):
         e = neighbours[a, k]
         b = neighbour_index(e)
-        gw = V[b] * (La * wendland_c2_grad(xa - image_point(e, a, X[b], planes), h))
+        gw = V[b] * (La * wendland_c2_grad(ka - image_point(e, a, K[b], planes), h))
         gv += wp.outer(image_velocity(e, a, v[b], planes) - va, gw)
         gp += (p[b] - pa) * gw
     grad_v[a] = gv

@@ -88,6 +88,20 @@ def parser():
     )
     p.add_argument("--stroke", type=float, default=STROKE, help="end displacement of the half bar [m]")
     p.add_argument(
+        "--midplane-refinement",
+        type=float,
+        default=1.0,
+        metavar="RATIO",
+        help="axial layer spacing near the mid-plane as a fraction of --dx (e.g. 0.5: layers twice as close for "
+        "|z| < --refined-length, growing smoothly back to --dx over --refinement-ramp; the kernel shrinks with "
+        "them). 1 (default): a uniform lattice. The neck's last millimetre concentrates in a slice of material "
+        "far thinner than r0/16 (docs/VALIDATION.md section 3)",
+    )
+    p.add_argument("--refined-length", type=float, default=R0, metavar="METRES",
+                   help="half-length of the refined zone around the mid-plane [m] (default r0)")  # fmt: skip
+    p.add_argument("--refinement-ramp", type=float, default=R0, metavar="METRES",
+                   help="length over which the refined spacing grows back to --dx [m] (default r0)")  # fmt: skip
+    p.add_argument(
         "--volume-dissipation",
         action="store_true",
         help="switch the D^j term on (off by default here: in this slow tension it lets det F drift from J "
@@ -127,10 +141,22 @@ def build(args) -> tuple[ws.Simulation, float, callable]:
     ramp_time = 0.2 * full_time  # 10% of the stroke with a smoothstep start
     v_end, u_end = smoothstep_ramp(speed, ramp_time)
     full_time = ramp_time + (stroke - u_end(ramp_time)) / speed
-    # layers at (i + 1/2) dz from the mid-plane, one of them exactly on z = L/2, then the grip
-    dz = HALF / (round(HALF / args.dx - 0.5) + 0.5)
-    z_top = HALF + GRIP_LAYERS * dz
-    body = ws.cylinder(radius, (0.0, z_top), args.dx, sector="quarter", symmetry_z=[0.0], node_z=[z_top])
+    grading = None
+    if args.midplane_refinement != 1.0:
+        grading = ws.AxialGrading(args.midplane_refinement, args.refined_length, args.refinement_ramp)
+        if args.refined_length + args.refinement_ramp > HALF - (GRIP_LAYERS + 2) * args.dx:
+            raise InputError(
+                f"--refined-length + --refinement-ramp = {args.refined_length + args.refinement_ramp:g} m reaches "
+                f"the grip: keep it below {HALF - (GRIP_LAYERS + 2) * args.dx:g} m."
+            )
+    to_xi = (lambda z: z) if grading is None else (lambda z: float(grading.xi_of_z(z)))
+    to_z = (lambda xi: xi) if grading is None else (lambda xi: float(grading.z_of_xi(xi)))
+    # layers at (i + 1/2) dz from the mid-plane in the lattice coordinate (z itself on a uniform lattice), one of
+    # them exactly on z = L/2, then the grip (in the uniform part of a graded lattice)
+    dz = to_xi(HALF) / (round(to_xi(HALF) / args.dx - 0.5) + 0.5)
+    z_top = to_z(to_xi(HALF) + GRIP_LAYERS * dz)
+    body = ws.cylinder(radius, (0.0, z_top), args.dx, sector="quarter", symmetry_z=[0.0], node_z=[z_top],
+                       z_grading=grading)  # fmt: skip
     mat = ws.Material.necking_steel(args.material)
     end = body.positions[:, 2] > HALF - 1e-6 * args.dx
     comps = (True, True, True) if args.end_condition == "clamped" else (False, False, True)
@@ -166,7 +192,7 @@ def build(args) -> tuple[ws.Simulation, float, callable]:
         }
 
     end_time = full_time if args.end_time is None else min(args.end_time, full_time)
-    sim.layer_ids = np.rint((z0 - z0.min()) / dz).astype(int)  # for radius_profile
+    sim.layer_ids = np.searchsorted(np.unique(z0), z0)  # for radius_profile (layers in the order of height)
     return sim, end_time, row
 
 

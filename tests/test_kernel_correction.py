@@ -11,11 +11,15 @@ def bodies():
     yield "box", ws.box((0, 0, 0), (8e-3, 6e-3, 5e-3), dx)
     yield "quarter-cylinder-layers", ws.cylinder(4e-3, (0.0, 6e-3), dx, "quarter", symmetry_z=[0.0], plane_layer=True)
     yield "quarter-cylinder-mirror", ws.cylinder(4e-3, (0.0, 6e-3), dx, "quarter", symmetry_z=[0.0])
+    # layers dx/3 apart near the mid-plane, dx from 4 mm on: the kernel on the uniform lattice they were mapped from
+    graded = ws.AxialGrading(1.0 / 3.0, 1.5e-3, 2.5e-3)
+    yield "quarter-cylinder-graded", ws.cylinder(4e-3, (0.0, 8e-3), dx, "quarter", symmetry_z=[0.0], z_grading=graded)
 
 
 @pytest.mark.parametrize("name,body", list(bodies()))
 def test_corrected_gradient_is_exact_for_linear_fields(name, body, copper):
-    sim = ws.Simulation(ws.Scene(body, copper))
+    settings = ws.SolverSettings(reference_interval=0 if body.kernel_positions is not None else 1)
+    sim = ws.Simulation(ws.Scene(body, copper), settings)
     sim.update_neighbours()
     s = sim.state
     X = s.X.numpy().copy()

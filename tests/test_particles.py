@@ -192,3 +192,60 @@ def test_periodic_reordering_changes_the_rows_not_the_solution(tmp_path):
     np.testing.assert_array_equal(again.particle_ids, sorted_.particle_ids)
     with pytest.raises(ws.InputError, match="reorder_interval"):
         ws.SolverSettings(reorder_interval=-1)
+
+
+def test_axial_grading_maps_a_uniform_lattice_to_finer_layers_near_the_plane():
+    g = ws.AxialGrading(0.5, 2e-3, 3e-3)
+    xi = np.linspace(-15e-3, 15e-3, 3001)
+    z = g.z_of_xi(xi)
+    assert np.all(np.diff(z) > 0) and np.allclose(g.z_of_xi(-xi), -z, rtol=0, atol=1e-18)  # monotone, odd
+    assert np.abs(g.xi_of_z(z) - xi).max() < 1e-15
+    slope_fd = np.gradient(z, xi, edge_order=2)  # dz/dxi: 0.5, a smoothstep to 1, 1; continuous
+    assert np.abs(slope_fd - g.slope(xi)).max() < 1e-4
+    assert abs(g.z_of_xi(g._xi1 + g._w) - 5e-3) < 1e-15  # the ramp ends fine_length + ramp_length from the plane
+    dx = 0.5e-3
+    body = ws.cylinder(3e-3, (0.0, 12e-3), dx, "quarter", symmetry_z=[0.0], node_z=[12e-3], z_grading=g)
+    layers = np.unique(body.positions[:, 2])
+    gaps = np.diff(layers)
+    assert abs(layers[0] - 0.25 * dx) < 0.02 * dx and np.allclose(gaps[:3], 0.5 * dx, rtol=2e-2)  # fitted to the length
+    assert np.allclose(gaps[-3:], dx, rtol=2e-2) and abs(layers[-1] - 12e-3) < 1e-12
+    assert abs(body.min_spacing - gaps.min()) < 1e-15
+    assert abs(body.volume / (0.25 * math.pi * 9e-6 * 12e-3) - 1) < 1e-12
+    # each layer's volume follows its thickness; the kernel positions are the uniform lattice
+    per_layer = np.array([body.volumes[body.positions[:, 2] == zk].sum() for zk in layers])
+    assert abs(per_layer[0] / per_layer[-2] - 0.5) < 0.02
+    kz = np.unique(body.kernel_positions[:, 2])
+    assert np.allclose(np.diff(kz), np.diff(kz)[0], rtol=1e-9) and abs(np.diff(kz)[0] / dx - 1) < 0.05
+    assert np.array_equal(body.kernel_positions[:, :2], body.positions[:, :2])
+
+
+def test_graded_lattice_is_refused_where_its_kernel_would_be_wrong(copper):
+    g = ws.AxialGrading(0.5, 1e-3, 1e-3)
+    with pytest.raises(ws.InputError, match="z = 0"):
+        ws.cylinder(3e-3, (-4e-3, 4e-3), 0.5e-3, "quarter", symmetry_z=[-4e-3], z_grading=g)
+    with pytest.raises(ws.InputError, match="ratio"):
+        ws.AxialGrading(1.5, 1e-3, 1e-3)
+    body = ws.cylinder(3e-3, (0.0, 4e-3), 0.5e-3, "quarter", symmetry_z=[0.0], z_grading=g)
+    with pytest.raises(ws.InputError, match="reference_interval=0"):
+        ws.Simulation(ws.Scene(body, copper), ws.SolverSettings(reference_interval=1))
+
+
+def test_graded_lattice_conserves_momentum_and_keeps_a_uniform_stretch_uniform(copper):
+    g = ws.AxialGrading(1.0 / 3.0, 1e-3, 1.5e-3)
+    body = ws.cylinder(2.5e-3, (-5e-3, 5e-3), 0.5e-3, "quarter", z_grading=g)  # free ends, planes x = 0, y = 0
+    rng = np.random.default_rng(3)
+    v0 = rng.normal(scale=1.0, size=(body.count, 3))
+    v0[:, 2] = 0.0  # the two planes hold the x and y momenta; z is free
+    settings = ws.SolverSettings(reference_interval=0)
+    sim = ws.Simulation(ws.Scene(body, copper, initial_velocity=v0), settings)
+    pz0, scale = sim.linear_momentum()[2], np.sum(sim.state.mass.numpy() * np.linalg.norm(v0, axis=1))
+    sim.run(steps=100)
+    assert abs(sim.linear_momentum()[2] - pz0) / scale < 1e-12  # equal and opposite pair terms
+    # a uniform axial velocity gradient: every particle, on the fine layers and the coarse ones, gets the same rate
+    rate = 50.0  # [1/s]
+    stretching = np.outer(body.positions[:, 2], [0.0, 0.0, rate])
+    sim2 = ws.Simulation(ws.Scene(body, copper, initial_velocity=stretching), settings)
+    sim2.update_neighbours()
+    sim2._gradients()
+    G = sim2.state.grad_v.numpy()
+    assert np.abs(G[:, 2, 2] - rate).max() < 1e-9 * rate and np.abs(G[:, :2, :2]).max() < 1e-9 * rate

@@ -3,7 +3,7 @@
 from warp_sph import dies
 from warp_sph.errors import InputError, SimulationError
 from warp_sph.material import Material
-from warp_sph.particles import Body, SymmetryPlane, box, cylinder, from_surface
+from warp_sph.particles import AxialGrading, Body, SymmetryPlane, box, cylinder, from_surface
 from warp_sph.scene import PrescribedVelocity, Scene
 from warp_sph.settings import SolverSettings
 from warp_sph.stepper import Simulation
@@ -11,6 +11,7 @@ from warp_sph.stepper import Simulation
 __version__ = "0.1.0"
 
 __all__ = [
+    "AxialGrading",
     "Body",
     "InputError",
     "Material",

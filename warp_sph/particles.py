@@ -54,6 +54,11 @@ class Body:
         symmetry_planes: Planes the lattice was aligned with.
         plane_layer: True if a particle layer lies on each symmetry plane (constraint method),
             False if the lattice is offset by dx/2 from them (mirror images).
+        kernel_positions: For a graded lattice (:class:`AxialGrading`), the uniform lattice of spacing dx the
+            positions were mapped from [m], shape (N, 3): the smoothing kernel is evaluated there, so that it
+            spans about the same number of neighbours everywhere and shrinks with the spacing. None (default):
+            a uniform lattice, the kernel on the positions.
+        min_spacing: The finest spacing of the lattice [m] (dx if uniform; set by the graded generators).
     """
 
     positions: np.ndarray
@@ -61,6 +66,8 @@ class Body:
     dx: float
     symmetry_planes: list[SymmetryPlane] = field(default_factory=list)
     plane_layer: bool = False
+    kernel_positions: np.ndarray | None = None
+    min_spacing: float | None = None
 
     def __post_init__(self) -> None:
         self.positions = np.ascontiguousarray(self.positions, dtype=np.float64).reshape(-1, 3)
@@ -69,6 +76,12 @@ class Body:
             raise InputError("the body has no particles: dx is too large for the shape; use a smaller dx.")
         if len(self.volumes) != len(self.positions):
             raise InputError("positions and volumes differ in length.")
+        if self.kernel_positions is not None:
+            self.kernel_positions = np.ascontiguousarray(self.kernel_positions, dtype=np.float64).reshape(-1, 3)
+            if len(self.kernel_positions) != len(self.positions):
+                raise InputError("kernel_positions and positions differ in length.")
+        if self.min_spacing is None:
+            self.min_spacing = float(self.dx)
 
     @property
     def count(self) -> int:
@@ -86,7 +99,9 @@ class Body:
         order = np.asarray(order)
         if order.shape != (self.count,) or not np.array_equal(np.sort(order), np.arange(self.count)):
             raise InputError(f"reordered: the order must be a permutation of the {self.count} particle indices.")
-        return Body(self.positions[order], self.volumes[order], self.dx, list(self.symmetry_planes), self.plane_layer)
+        kernel = None if self.kernel_positions is None else self.kernel_positions[order]
+        return Body(self.positions[order], self.volumes[order], self.dx, list(self.symmetry_planes), self.plane_layer,
+                    kernel, self.min_spacing)  # fmt: skip
 
     def in_spatial_order(self, cell: float | None = None) -> Body:
         """The particles sorted along a Z-order (Morton) curve of cubic cells of size ``cell`` [m] (default dx),
@@ -117,6 +132,64 @@ def morton_order(positions: np.ndarray, cell: float) -> np.ndarray:
         raise InputError(f"morton_order: cell {cell} m is too small for the extent of the points (2^21 cells/axis).")
     code = _spread_bits(q[:, 0]) | (_spread_bits(q[:, 1]) << np.uint64(1)) | (_spread_bits(q[:, 2]) << np.uint64(2))
     return np.argsort(code, kind="stable")
+
+
+@dataclass(frozen=True)
+class AxialGrading:
+    """A lattice finer along z near the plane z = 0: the layers ``ratio`` dx apart for |z| < ``fine_length``
+    [m], their spacing growing smoothly to dx over the next ``ramp_length`` [m], dx beyond (local refinement
+    where a neck or a band forms, as a finite-element mesh would be refined there).
+
+    The map z(xi) from the lattice coordinate xi (spacing dx) is odd, with dz/dxi = ``ratio`` for
+    |xi| < xi_1 = fine_length / ratio, a smoothstep 3t^2 - 2t^3 up to 1 over the next w = 2 ramp_length /
+    (1 + ratio), and 1 beyond; the kernel is evaluated on xi (:attr:`Body.kernel_positions`), so its support
+    shrinks along z with the spacing and keeps its count of neighbours.
+    """
+
+    ratio: float
+    fine_length: float
+    ramp_length: float
+
+    def __post_init__(self) -> None:
+        if not (0.0 < self.ratio <= 1.0):
+            raise InputError(f"AxialGrading ratio = {self.ratio!r} must lie in (0, 1] (fine spacing over dx).")
+        for name in ("fine_length", "ramp_length"):
+            value = getattr(self, name)
+            if not (value >= 0.0 and math.isfinite(value)):
+                raise InputError(f"AxialGrading {name} = {value!r} m must be a non-negative length.")
+
+    @property
+    def _xi1(self) -> float:
+        return self.fine_length / self.ratio
+
+    @property
+    def _w(self) -> float:
+        return 2.0 * self.ramp_length / (1.0 + self.ratio)
+
+    def slope(self, xi: np.ndarray) -> np.ndarray:
+        """dz/dxi [-] at the lattice coordinates ``xi`` [m]."""
+        t = np.clip((np.abs(np.asarray(xi, dtype=float)) - self._xi1) / max(self._w, 1e-300), 0.0, 1.0)
+        return self.ratio + (1.0 - self.ratio) * t * t * (3.0 - 2.0 * t)
+
+    def z_of_xi(self, xi: np.ndarray) -> np.ndarray:
+        """Positions z [m] of the lattice coordinates ``xi`` [m] (odd in xi)."""
+        xi = np.asarray(xi, dtype=float)
+        a, r, w = np.abs(xi), self.ratio, self._w
+        t = np.clip((a - self._xi1) / max(w, 1e-300), 0.0, 1.0)
+        z = r * np.minimum(a, self._xi1) + r * w * t + (1.0 - r) * w * (t**3 - 0.5 * t**4)
+        z = z + np.maximum(a - self._xi1 - w, 0.0)
+        return np.sign(xi) * z
+
+    def xi_of_z(self, z: np.ndarray) -> np.ndarray:
+        """The inverse map [m] (Newton's method on the monotone z(xi), to round-off)."""
+        z = np.asarray(z, dtype=float)
+        xi = z / self.ratio
+        for _ in range(60):
+            step = (self.z_of_xi(xi) - z) / self.slope(xi)
+            xi = xi - step
+            if np.all(np.abs(step) <= 1e-15 * np.maximum(np.abs(xi), 1e-300)):
+                break
+        return xi
 
 
 def _check_dx(dx: float, extent: float) -> None:
@@ -235,6 +308,7 @@ def cylinder(
     exact_volume: bool = True,
     plane_layer: bool = False,
     section: str = "square",
+    z_grading: AxialGrading | None = None,
 ) -> Body:
     """Lattice fill of a cylinder around the z axis [m].
 
@@ -256,6 +330,8 @@ def cylinder(
             equal shares of the ring's area: the outline is a ring of neighbours, where a square
             lattice leaves the rim as separate corner points), or ``"rim"`` (the square lattice inside
             radius - 2 dx and two such rings of width dx outside it).
+        z_grading: Layers finer near z = 0 (:class:`AxialGrading`; the body then carries the uniform lattice as
+            its kernel positions). Symmetry planes normal to the axis only at z = 0, mirror images only.
     """
     rfun = radius if callable(radius) else (lambda z, r=float(radius): np.full_like(z, r))
     z0, z1 = map(float, z_range)
@@ -286,7 +362,15 @@ def cylinder(
         raise InputError(f"cylinder section 'rim' needs a radius of at least 3 dx (radius {rmax:g} m, dx {dx:g} m).")
     layers = (planes if plane_layer else []) + end_layers
     zmirrors = [] if plane_layer else [p for p in planes if p.axis == "z"]
-    zc = _axis_coordinates(z0, z1, dx, _face_kind(2, z0, dx, layers, zmirrors), _face_kind(2, z1, dx, layers, zmirrors))
+    g = z_grading
+    if g is not None and (plane_layer or any(abs(p.offset) > 1e-9 * dx for p in planes if p.axis == "z")):
+        raise InputError("cylinder z_grading: symmetry planes normal to the axis only at z = 0, as mirror images "
+                         "(plane_layer off): the graded map is mirror-symmetric about z = 0 only.")  # fmt: skip
+    to_xi = (lambda z: z) if g is None else (lambda z: float(g.xi_of_z(z)))
+    kinds = [_face_kind(2, z, dx, layers, zmirrors) for z in (z0, z1)]
+    zc = _axis_coordinates(to_xi(z0), to_xi(z1), dx, *kinds)  # lattice coordinates xi (z itself if uniform)
+    slope = np.ones(len(zc)) if g is None else g.slope(zc)
+    zk = zc if g is None else g.z_of_xi(zc)
     if section == "rings":
         xy, area = _ring_section(rmax, dx, sector)
     else:
@@ -305,8 +389,8 @@ def cylinder(
         else:
             xy = xy[np.hypot(xy[:, 0], xy[:, 1]) <= rmax + 1e-9 * dx]
             area = np.full(len(xy), dx * dx)
-    pts = np.concatenate([np.column_stack([xy, np.full(len(xy), z)]) for z in zc])
-    area = np.tile(area, len(zc))
+    pts = np.concatenate([np.column_stack([xy, np.full(len(xy), z)]) for z in zk])
+    area = np.tile(area, len(zc)) * np.repeat(slope, len(xy))  # a layer's thickness: slope dx
     # one cross-section lattice of the largest radius for every layer, then each layer scaled
     # radially to r(z) (volumes by (r/rmax)^2): a taper far smaller than dx (the necking
     # imperfection) is represented exactly instead of being lost to the staircase of a lattice
@@ -317,7 +401,12 @@ def cylinder(
         frac = {"full": 1.0, "half": 0.5, "quarter": 0.25}[sector]
         exact = frac * math.pi * float(np.trapezoid(rs**2, zs))
         vol *= exact / vol.sum()
-    return Body(pts, vol, dx, planes, plane_layer)
+    if g is None:
+        return Body(pts, vol, dx, planes, plane_layer)
+    kernel = pts.copy()
+    kernel[:, 2] = np.repeat(zc, len(xy))
+    finest = float(min(dx, np.diff(zk).min())) if len(zk) > 1 else dx
+    return Body(pts, vol, dx, planes, plane_layer, kernel, finest)
 
 
 def _ring_section(radius: float, dx: float, sector: str, rings: int | None = None) -> tuple[np.ndarray, np.ndarray]:

@@ -35,7 +35,8 @@ class SolverSettings:
             the wave speeds fall by its square root, so the time step grows by sqrt(factor); 1 is
             physical. Check that kinetic energy stays small against internal energy (ke_over_ie).
         cfl_length_floor: Lower bound on the length of P-30 as a fraction of dx [-]: dt = alpha
-            max(min |x_a - x_b|, cfl_length_floor dx) / c_p. 0 (default) is the paper's rule. The
+            max(min |x_a - x_b|, cfl_length_floor dx) / c_p (dx: the finest spacing of a graded lattice).
+            0 (default) is the paper's rule. The
             stable step of the scheme is set by the smoothing length h, which stays 1.3 dx; where
             a forging squeezes a few particle pairs together at a die corner, the paper's rule lets
             those pairs shrink dt tenfold (docs/VALIDATION.md §4 measures 0.5 as stable and

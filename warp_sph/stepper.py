@@ -142,6 +142,12 @@ class Simulation:
         if self.settings.mass_scaling != 1.0:  # quasi-static mass scaling: the density the dynamics see
             mat = dataclasses.replace(mat, rho0=mat.rho0 * self.settings.mass_scaling)
         self.n = body.count
+        if body.kernel_positions is not None and (self.settings.reference_interval != 0 or scene.dies):
+            raise InputError(
+                "a graded lattice (Body.kernel_positions, e.g. cylinder(..., z_grading=...)) keeps its kernel on the "
+                "lattice it was mapped from, so it needs the reference kept from the start and no dies: use "
+                "SolverSettings(reference_interval=0) and a scene without dies, or a uniform lattice."
+            )
         if self.n > mirror.MAX_PARTICLES:
             raise InputError(f"{self.n} particles: at most {mirror.MAX_PARTICLES} (the neighbour lists' index bits).")
         self.dx = body.dx
@@ -162,9 +168,15 @@ class Simulation:
         self.capacity = self.settings.neighbour_capacity or int(math.ceil(1.3 * 4.0 / 3.0 * math.pi * r**3)) + 8
         self._check_memory(len(scene.dies))  # before allocating anything on the device
         self.state = ParticleState.create(body.positions, body.volumes, mat.rho0, scene.velocity0(), d)
+        # kernel coordinates: the kernel's argument (METHOD.md §1 with X); X itself on a uniform lattice, the
+        # lattice a graded body was mapped from otherwise (fixed: total Lagrangian only, checked below)
+        self._graded = body.kernel_positions is not None
+        self.K = self.state.X if not self._graded else wp.array(body.kernel_positions, dtype=wp.vec3d, device=d)
+        self.min_spacing = body.min_spacing  # the finest lattice spacing [m] (dx on a uniform lattice)
         self._graph_unavailable = False  # set when this device cannot capture the step (then: plain launches)
         self._alloc_neighbours(self.capacity)
-        extent = body.positions.max(axis=0) - body.positions.min(axis=0)
+        kpos = body.positions if body.kernel_positions is None else body.kernel_positions
+        extent = kpos.max(axis=0) - kpos.min(axis=0)
         dim = self.settings.grid_dim or int(np.clip(np.ceil(extent.max() / self.support) + 4, 8, 128))
         self.grid = wp.HashGrid(dim, dim, dim, device=d, dtype=wp.float64)
         self.max_count = wp.zeros(1, dtype=wp.int32, device=d)
@@ -632,6 +644,8 @@ class Simulation:
         """Move row order[i] of every per-particle array to row i (state, die forces, constraints)."""
         idx = wp.array(np.asarray(order, dtype=np.int32), dtype=wp.int32, device=self.device)
         rows = [*self.state.numpy_arrays(), *self.die_force, *self._constraint_rows]
+        if self._graded:  # the kernel coordinates are a row of their own (on a uniform lattice they are X)
+            rows.append(self.K)
         for arr in rows:
             tmp = self._scratch.get(arr.dtype)
             if tmp is None:
@@ -673,7 +687,7 @@ class Simulation:
         s, d = self.state, self.device
         skin = self.settings.verlet_skin > 0
         if not skin:
-            self.grid.build(s.X, self.support)
+            self.grid.build(self.K, self.support)
         if self._ghost_mesh:
             self._place_die_tangent_planes()
         regrowths = 0
@@ -685,7 +699,7 @@ class Simulation:
                 wp.launch(
                     neighbours.select_neighbours,
                     dim=self.n,
-                    inputs=[s.X, self._X_built, self.support, self.mirror_planes, self._candidates,
+                    inputs=[self.K, self._X_built, self.support, self.mirror_planes, self._candidates,
                             self._candidate_count, self.capacity],
                     outputs=[self.neighbours, self.count, self.max_count, self._minus_displacement],
                     device=d,
@@ -694,7 +708,7 @@ class Simulation:
                 wp.launch(
                     neighbours.build_neighbour_list,
                     dim=self.n,
-                    inputs=[self.grid.id, s.X, self.support, self.mirror_planes, self.capacity],
+                    inputs=[self.grid.id, self.K, self.support, self.mirror_planes, self.capacity],
                     outputs=[self.neighbours, self.count, self.max_count],
                     device=d,
                 )
@@ -711,10 +725,11 @@ class Simulation:
             wp.launch(
                 correction.correction_matrix,
                 dim=self.n,
-                inputs=[s.X, s.V, self.neighbours, self.count, self.mirror_planes, self.h, self.settings.cond_limit],
+                inputs=[s.X, self.K, s.V, self.neighbours, self.count, self.mirror_planes, self.h,
+                        self.settings.cond_limit],
                 outputs=[s.L, s.cond, s.min_distance, self.n_regularised],
                 device=d,
-            )
+            )  # fmt: skip
             self._launch_cfl_time_step()
             max_count = int(self.max_count.numpy()[0])  # the step's host synchronisation
             if skin and self._largest_displacement() > 0.5 * self._skin:
@@ -727,15 +742,16 @@ class Simulation:
         self._finish_time_step(max_count, regrowths)
 
     def _build_candidates(self) -> None:
-        """Hash grid and candidate lists of radius support + skin at the current X (grown on overflow)."""
-        s, radius = self.state, self.support + self._skin
-        self.grid.build(s.X, radius)
+        """Hash grid and candidate lists of radius support + skin at the current kernel coordinates (grown on
+        overflow)."""
+        radius = self.support + self._skin
+        self.grid.build(self.K, radius)
         while True:
             self._max_candidates.zero_()
             wp.launch(
                 neighbours.build_neighbour_list,
                 dim=self.n,
-                inputs=[self.grid.id, s.X, radius, self.mirror_planes, self._candidate_capacity],
+                inputs=[self.grid.id, self.K, radius, self.mirror_planes, self._candidate_capacity],
                 outputs=[self._candidates, self._candidate_count, self._max_candidates],
                 device=self.device,
             )
@@ -743,7 +759,7 @@ class Simulation:
             if most <= self._candidate_capacity:
                 break
             self._alloc_candidates(int(math.ceil(1.25 * most)))
-        wp.copy(self._X_built, s.X)
+        wp.copy(self._X_built, self.K)
         self._candidates_stale = False
         self.candidate_builds += 1
 
@@ -785,7 +801,7 @@ class Simulation:
                 self.settings.cfl,
                 self.material.cp,
                 self.settings.dt_max,
-                self.settings.cfl_length_floor * self.dx,
+                self.settings.cfl_length_floor * self.min_spacing,
             ],
             outputs=[self.dt],
             device=d,
@@ -823,7 +839,7 @@ class Simulation:
         wp.launch(
             gradients.velocity_and_pressure_gradients,
             dim=self.n,
-            inputs=[s.X, s.V, s.L, self.neighbours, self.count, self.mirror_planes, self.h, s.v, s.p],
+            inputs=[self.K, s.V, s.L, self.neighbours, self.count, self.mirror_planes, self.h, s.v, s.p],
             outputs=[s.grad_v, s.grad_p],
             device=self.device,
         )
@@ -833,8 +849,8 @@ class Simulation:
         wp.launch(
             fluxes.conservation_rates,
             dim=self.n,
-            inputs=[s.X, s.V, s.J, s.L, self.neighbours, self.count, self.mirror_planes, self.h, self.waves, self.stab,
-                    s.v, s.PL, s.p, s.grad_v, s.grad_p, s.f, s.h],
+            inputs=[s.X, self.K, s.V, s.J, s.L, self.neighbours, self.count, self.mirror_planes, self.h, self.waves,
+                    self.stab, s.v, s.PL, s.p, s.grad_v, s.grad_p, s.f, s.h],
             outputs=[s.force, s.upwind_force, s.dh_dt, s.dj_dt, s.dissipation_rate,
                      self._ghost_force["lo"], self._ghost_force["hi"], self._ghost_power],
             device=self.device,
