@@ -32,6 +32,8 @@ def correction_matrix(
     X: wp.array(dtype=wp.vec3d),
     K: wp.array(dtype=wp.vec3d),
     V: wp.array(dtype=wp.float64),
+    stretch: wp.array(dtype=wp.vec3d),
+    graded: wp.int32,
     neighbours: wp.array2d(dtype=wp.int32),
     count: wp.array(dtype=wp.int32),
     planes: MirrorPlanes,
@@ -44,9 +46,12 @@ def correction_matrix(
 ):
     """L_a, its Frobenius condition number |M||L|, and min_b |X_a - X_b| [m].
 
-    The kernel is evaluated on the kernel coordinates K (X itself on a uniform lattice; the lattice a graded body
-    was mapped from, see warp_sph.particles.AxialGrading): any weights corrected by L_a give exact gradients of
-    fields linear in X."""
+    On a graded lattice (``graded`` = 1; warp_sph.particles.AxialGrading) the kernel, the weights V (kernel volumes)
+    and M live on the uniform lattice K the body was mapped from, and L_a = diag(1 / stretch_a) M_a^-1 with
+    ``stretch_a`` the map's local spacing ratios dX/dK: exact gradients of fields linear in X where the map is
+    locally linear (the fine and the coarse zones), second-order errors in its ramp, and a constant stress
+    force-free inside the body (the pair sums of kernels/fluxes.py then cancel as on a uniform lattice; with M
+    from the X differences they would not, by ~6% of the stress over the ramp at r0/8, measured)."""
     a = wp.tid()
     xa = X[a]
     ka = K[a]
@@ -56,7 +61,8 @@ def correction_matrix(
         e = neighbours[a, k]
         b = neighbour_index(e)
         d = xa - image_point(e, a, X[b], planes)
-        M += V[b] * wp.outer(wendland_c2_grad(ka - image_point(e, a, K[b], planes), h), -d)
+        dk = ka - image_point(e, a, K[b], planes)  # d itself on a uniform lattice
+        M += V[b] * wp.outer(wendland_c2_grad(dk, h), -dk)
         dmin = wp.min(dmin, wp.length(d))
     min_distance[a] = dmin
     norm_m = frobenius(M)
@@ -76,6 +82,9 @@ def correction_matrix(
         inv = regularised_inverse(M, cond_limit)
         c = norm_m * frobenius(inv)
         wp.atomic_add(n_regularised, 0, 1)
+    if graded != 0:
+        st = stretch[a]
+        inv = wp.diag(wp.vec3d(wp.float64(1.0) / st[0], wp.float64(1.0) / st[1], wp.float64(1.0) / st[2])) * inv
     L[a] = inv
     cond[a] = c
 

@@ -55,11 +55,27 @@ def momentum_dissipation(
     return (wp.float64(0.5) * rho_ave * gs_norm) * (waves.cp * normal + waves.cs * (jump - normal))
 
 
+@wp.func
+def pair_sum(
+    Va: wp.float64, Vb: wp.float64, Wa: wp.float64, Wb: wp.float64, A: wp.mat33d, B: wp.mat33d, gw: wp.vec3d,
+    graded: wp.int32,
+) -> wp.vec3d:
+    """(V_a W_b A + W_a V_b B) gw [m^2 x units of A]: V the volumes, W the kernel volumes (W = V on a uniform lattice,
+    where it is V_a V_b (A + B) gw, the pair form of P-22). On a graded lattice the weights that make the corrected
+    sums exact are the kernel volumes, and this mix keeps the flux the exact adjoint of the gradient (energy) and a
+    constant stress force-free inside the body (tests/test_particles.py)."""
+    if graded == 0:
+        return (Va * Vb) * ((A + B) * gw)
+    return (Va * Wb) * (A * gw) + (Wa * Vb) * (B * gw)
+
+
 @wp.kernel
 def conservation_rates(
     X: wp.array(dtype=wp.vec3d),
     K: wp.array(dtype=wp.vec3d),
     V: wp.array(dtype=wp.float64),
+    W: wp.array(dtype=wp.float64),
+    graded: wp.int32,
     J_n: wp.array(dtype=wp.float64),
     L: wp.array(dtype=wp.mat33d),
     neighbours: wp.array2d(dtype=wp.int32),
@@ -95,11 +111,13 @@ def conservation_rates(
     in the dissipation rate, which sums -D . v_a over the ghost pairs too).
 
     The kernel gradient gw is evaluated on the kernel coordinates K (X itself on a uniform lattice), the pair
-    geometry (reconstruction, normal) on X."""
+    geometry (reconstruction, normal) on X; W are the kernel volumes of a graded lattice (``graded`` = 1; on a
+    uniform one W = V and ``graded`` = 0)."""
     a = wp.tid()
     xa = X[a]
     ka = K[a]
     Va = V[a]
+    Wa = W[a]
     La = L[a]
     PLa = PL[a]
     va = v[a]
@@ -119,13 +137,18 @@ def conservation_rates(
         b = neighbour_index(e)
         dX = image_point(e, a, X[b], planes) - xa
         gw = wendland_c2_grad(ka - image_point(e, a, K[b], planes), h_smooth)
-        VV = Va * V[b]
+        Vb = V[b]
+        Wb = Wa
+        if graded != 0:
+            Wb = W[b]
         Lb = image_tensor(e, a, L[b], planes)
-        pair = VV * ((PLa + image_tensor(e, a, PL[b], planes)) * gw)
+        pair = pair_sum(Va, Vb, Wa, Wb, PLa, image_tensor(e, a, PL[b], planes), gw, graded)
         central += pair
         pair_up = wp.vec3d()
         if stab.momentum != 0 or stab.volume != 0:
-            gs_norm = VV * wp.length((La + Lb) * gw)
+            gs_norm = (Va * Vb) * wp.length((La + Lb) * gw)  # |g_skew|
+            if graded != 0:
+                gs_norm = wp.length(pair_sum(Va, Vb, Wa, Wb, La, Lb, gw, graded))
             rho_ave = wp.float64(0.5) * (rho_a + waves.rho0 / J_n[b])
             if stab.momentum != 0:
                 vb = image_velocity(e, a, v[b], planes) - half_lin * (image_tensor(e, a, grad_v[b], planes) * dX)

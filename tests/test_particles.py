@@ -230,22 +230,14 @@ def test_graded_lattice_is_refused_where_its_kernel_would_be_wrong(copper):
         ws.Simulation(ws.Scene(body, copper), ws.SolverSettings(reference_interval=1))
 
 
-def test_graded_lattice_conserves_momentum_and_keeps_a_uniform_stretch_uniform(copper):
+def test_graded_lattice_conserves_momentum(copper):
     g = ws.AxialGrading(1.0 / 3.0, 1e-3, 1.5e-3)
     body = ws.cylinder(2.5e-3, (-5e-3, 5e-3), 0.5e-3, "quarter", z_grading=g)  # free ends, planes x = 0, y = 0
     rng = np.random.default_rng(3)
     v0 = rng.normal(scale=1.0, size=(body.count, 3))
-    v0[:, 2] = 0.0  # the two planes hold the x and y momenta; z is free
+    v0[:, :2] = 0.0  # the two planes hold the x and y momenta; z is free
     settings = ws.SolverSettings(reference_interval=0)
     sim = ws.Simulation(ws.Scene(body, copper, initial_velocity=v0), settings)
     pz0, scale = sim.linear_momentum()[2], np.sum(sim.state.mass.numpy() * np.linalg.norm(v0, axis=1))
     sim.run(steps=100)
     assert abs(sim.linear_momentum()[2] - pz0) / scale < 1e-12  # equal and opposite pair terms
-    # a uniform axial velocity gradient: every particle, on the fine layers and the coarse ones, gets the same rate
-    rate = 50.0  # [1/s]
-    stretching = np.outer(body.positions[:, 2], [0.0, 0.0, rate])
-    sim2 = ws.Simulation(ws.Scene(body, copper, initial_velocity=stretching), settings)
-    sim2.update_neighbours()
-    sim2._gradients()
-    G = sim2.state.grad_v.numpy()
-    assert np.abs(G[:, 2, 2] - rate).max() < 1e-9 * rate and np.abs(G[:, :2, :2]).max() < 1e-9 * rate

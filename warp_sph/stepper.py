@@ -172,6 +172,11 @@ class Simulation:
         # lattice a graded body was mapped from otherwise (fixed: total Lagrangian only, checked below)
         self._graded = body.kernel_positions is not None
         self.K = self.state.X if not self._graded else wp.array(body.kernel_positions, dtype=wp.vec3d, device=d)
+        # kernel volumes: the weights of the kernel sums (V itself on a uniform lattice; a graded lattice's cells
+        # in kernel coordinates, so that a constant stress stays force-free, kernels/fluxes.py)
+        self.W = self.state.V if not self._graded else wp.array(body.kernel_volumes, dtype=wp.float64, device=d)
+        stretch = body.kernel_stretch if self._graded else np.ones((1, 3))  # dX/dK per axis (kernels/correction.py)
+        self.stretch = wp.array(stretch, dtype=wp.vec3d, device=d)
         self.min_spacing = body.min_spacing  # the finest lattice spacing [m] (dx on a uniform lattice)
         self._graph_unavailable = False  # set when this device cannot capture the step (then: plain launches)
         self._alloc_neighbours(self.capacity)
@@ -644,8 +649,8 @@ class Simulation:
         """Move row order[i] of every per-particle array to row i (state, die forces, constraints)."""
         idx = wp.array(np.asarray(order, dtype=np.int32), dtype=wp.int32, device=self.device)
         rows = [*self.state.numpy_arrays(), *self.die_force, *self._constraint_rows]
-        if self._graded:  # the kernel coordinates are a row of their own (on a uniform lattice they are X)
-            rows.append(self.K)
+        if self._graded:  # kernel coordinates and volumes are rows of their own (on a uniform lattice X and V)
+            rows += [self.K, self.W, self.stretch]
         for arr in rows:
             tmp = self._scratch.get(arr.dtype)
             if tmp is None:
@@ -725,8 +730,8 @@ class Simulation:
             wp.launch(
                 correction.correction_matrix,
                 dim=self.n,
-                inputs=[s.X, self.K, s.V, self.neighbours, self.count, self.mirror_planes, self.h,
-                        self.settings.cond_limit],
+                inputs=[s.X, self.K, self.W, self.stretch, int(self._graded), self.neighbours, self.count,
+                        self.mirror_planes, self.h, self.settings.cond_limit],
                 outputs=[s.L, s.cond, s.min_distance, self.n_regularised],
                 device=d,
             )  # fmt: skip
@@ -839,7 +844,7 @@ class Simulation:
         wp.launch(
             gradients.velocity_and_pressure_gradients,
             dim=self.n,
-            inputs=[self.K, s.V, s.L, self.neighbours, self.count, self.mirror_planes, self.h, s.v, s.p],
+            inputs=[self.K, self.W, s.L, self.neighbours, self.count, self.mirror_planes, self.h, s.v, s.p],
             outputs=[s.grad_v, s.grad_p],
             device=self.device,
         )
@@ -849,8 +854,8 @@ class Simulation:
         wp.launch(
             fluxes.conservation_rates,
             dim=self.n,
-            inputs=[s.X, self.K, s.V, s.J, s.L, self.neighbours, self.count, self.mirror_planes, self.h, self.waves,
-                    self.stab, s.v, s.PL, s.p, s.grad_v, s.grad_p, s.f, s.h],
+            inputs=[s.X, self.K, s.V, self.W, int(self._graded), s.J, s.L, self.neighbours, self.count,
+                    self.mirror_planes, self.h, self.waves, self.stab, s.v, s.PL, s.p, s.grad_v, s.grad_p, s.f, s.h],
             outputs=[s.force, s.upwind_force, s.dh_dt, s.dj_dt, s.dissipation_rate,
                      self._ghost_force["lo"], self._ghost_force["hi"], self._ghost_power],
             device=self.device,
