@@ -57,7 +57,13 @@ def momentum_dissipation(
 
 @wp.func
 def pair_sum(
-    Va: wp.float64, Vb: wp.float64, Wa: wp.float64, Wb: wp.float64, A: wp.mat33d, B: wp.mat33d, gw: wp.vec3d,
+    Va: wp.float64,
+    Vb: wp.float64,
+    Wa: wp.float64,
+    Wb: wp.float64,
+    A: wp.mat33d,
+    B: wp.mat33d,
+    gw: wp.vec3d,
     graded: wp.int32,
 ) -> wp.vec3d:
     """(V_a W_b A + W_a V_b B) gw [m^2 x units of A]: V the volumes, W the kernel volumes (W = V on a uniform lattice,
