@@ -296,12 +296,14 @@ AC) # session 13, resumable (BUDGET seconds a call): the resolution study of iss
   for n in 16 12 24; do necking $n 1 _floor0.5; done
   send_back ;;
 AD) # session 13, resumable (BUDGET seconds a call): the neck's last millimetre concentrates in a slice of material
-    # far thinner than r0/16 (docs/VALIDATION.md section 3): r0/16 with the layers twice as close for |z| < r0/2
-    # (back to r0/16 over the next r0; --midplane-refinement 0.5), time scale 3, against the uniform r0/16 run
-    # (0.390 at 7 mm, H100); then batch AC's r0/16 at time scale 1 with the P-30 floor
+    # far thinner than r0/16 (docs/VALIDATION.md section 3): the bar with its layers twice as close for |z| < r0/2
+    # (back to dx over the next r0; --midplane-refinement 0.5), time scale 3, at r0/16 and r0/12 (r0/8 on the CPU),
+    # against the uniform r0/16 run (0.390 at 7 mm, H100); then batch AC's r0/16 at time scale 1 with the P-30 floor
   resumable; restore_ckpt
-  run1 necking_n16_ts3_graded0.5 python scenes/necking_bar.py --device cuda:0 --dx $(python -c "print(6.413e-3/16)") \
-    --time-scale 3 --midplane-refinement 0.5 --refined-length 3.2065e-3 --refinement-ramp 6.413e-3
+  for n in 16 12; do
+    run1 necking_n${n}_ts3_graded0.5 python scenes/necking_bar.py --device cuda:0 --dx $(python -c "print(6.413e-3/$n)") \
+      --time-scale 3 --midplane-refinement 0.5 --refined-length 3.2065e-3 --refinement-ramp 6.413e-3
+  done
   necking 16 1 _floor0.5
   send_back ;;
 Y)  # session 10: a block of lanes per particle in the neighbour passes (prediction in PERFORMANCE.md) on the 1e6
