@@ -31,6 +31,11 @@ surface node on z = 0). The particles give the volume of each layer, not the sec
 measure of every study so far), ``neck_radius_stretch`` the section on the mid-plane from the
 axial stretch there (the odd cubic z(Z) through the two layers next to it). Both read high once
 the neck is sharper than a layer: ``validation/neck_sampling.py`` measures by how much.
+
+Local refinement: ``--midplane-refinement 0.5`` puts the layers twice as close for |z| < ``--refined-length``
+(default r0), growing back to ``--dx`` over ``--refinement-ramp`` (default r0), the way a finite-element mesh is
+refined at the neck: the kernel shrinks with the layers (``warp_sph.particles.AxialGrading``), the time step
+with the finest spacing.
 """
 
 from __future__ import annotations
