@@ -55,15 +55,18 @@ def table(args: argparse.Namespace) -> None:
     ref = necking_bar.read_reference(necking_bar.REFERENCE)
     rows = [row_of("FE reference", ref["end_displacement_mm"], ref["r_over_r0"], ref["force_kN"], {"dx_mm": 0})]
     curves = []
-    runs = {}  # folders n<N> (the run action's) or n<N>_ts<S> (a time scale S of other runs)
+    # folders n<N> (the run action's), n<N>_ts<S> (a time scale S of other runs), n<N>_ts<S>_graded<R> (layers R dx
+    # apart near the mid-plane: --midplane-refinement R)
+    runs = {}
     for p in args.out.iterdir():
-        m = re.fullmatch(r"n(\d+)(?:_ts([\d.]+))?", p.name)
+        m = re.fullmatch(r"n(\d+)(?:_ts([\d.]+))?(?:_graded([\d.]+))?", p.name)
         if p.is_dir() and m and (p / "history.csv").exists():
-            runs[p] = (float(m.group(2)) if m.group(2) else None, int(m.group(1)))
-    for d, (ts, n) in sorted(runs.items(), key=lambda kv: (-(kv[1][0] or 0), kv[1][1])):
+            runs[p] = (float(m.group(2)) if m.group(2) else None, int(m.group(1)), float(m.group(3) or 1.0))
+    for d, (ts, n, ratio) in sorted(runs.items(), key=lambda kv: (-(kv[1][0] or 0), -kv[1][2], kv[1][1])):
         h = read_history(d / "history.csv")
         u, r, f = 1e3 * h["end_displacement"], h["neck_radius"] / necking_bar.R0, 1e-3 * h["force"]
-        extra = {"dx_mm": 1e3 * necking_bar.R0 / n, "particles_across_radius": n, "time_scale": ts}
+        extra = {"dx_mm": 1e3 * necking_bar.R0 / n, "particles_across_radius": n, "time_scale": ts,
+                 "midplane_refinement": ratio, "layers_per_r0_at_midplane": round(n / ratio, 3)}  # fmt: skip
         summary = d / "summary.json"
         if summary.exists():
             import json
@@ -84,6 +87,8 @@ def table(args: argparse.Namespace) -> None:
         ref_r = np.interp(u, ref["end_displacement_mm"], ref["r_over_r0"])
         extra["max_curve_error"] = float(np.max(np.abs(r - ref_r) / ref_r))
         label = f"r0/{n}" + (f", time scale {ts:g}" if ts is not None else "")
+        if ratio != 1.0:
+            label += f", layers r0/{n / ratio:g} at the mid-plane"
         rows.append(row_of(label, u, r, f, extra))
         curves.append((label, u, r, f))
     keys = list(dict.fromkeys(k for r in rows for k in r))
