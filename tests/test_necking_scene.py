@@ -57,3 +57,21 @@ def test_mid_plane_radius_is_exact_for_a_uniform_stretch_and_converges_on_a_smoo
     e16, e32 = (neck_sampling.sample(0.507, 1.0, n) for n in (16, 32))
     assert 0.0 < e16["stretch_error"] < 0.003 and e16["stretch_error"] < e16["layer_error"] < 0.01
     assert e32["stretch_error"] < e16["stretch_error"] / 4 and e32["layer_error"] < e16["layer_error"] / 3
+
+
+def test_graded_bar_matches_the_uniform_one_before_the_neck(tmp_path):
+    # layers twice as close for |z| < r0/2: the same homogeneous stretch (radius, force) to 1.3 mm of end
+    # displacement, on half the time step; the neck itself is where the grading pays (docs/VALIDATION.md section 3)
+    out = {}
+    for name, extra in (("uniform", []), ("graded", ["--midplane-refinement", "0.5", "--refined-length", "3.2e-3"])):
+        argv = ["--dx", "1.6e-3", "--time-scale", "10", "--end-time", "2e-4", "--out", str(tmp_path / name), "--frames",
+                "0", "--quiet", *extra]  # fmt: skip
+        sim, end_time, row = necking_bar.build(necking_bar.parser().parse_args(argv))
+        columns = necking_bar.COLUMNS
+        out[name] = necking_bar.run_scene(sim, tmp_path / name, end_time, row, columns, frames=0, quiet=True)
+    u, g = out["uniform"], out["graded"]
+    assert abs(g["end_displacement"][-1] - 1.3e-3) < 1e-5
+    assert abs(g["neck_radius"][-1] / u["neck_radius"][-1] - 1) < 3e-3
+    assert abs(g["force"][-1] / u["force"][-1] - 1) < 1e-2
+    assert 1.8 < g["step"][-1] / u["step"][-1] < 2.2  # the time step follows the finest layers
+    assert abs(g["energy_balance_error"][-1]) < 1e-2
