@@ -295,14 +295,16 @@ AC) # session 13, resumable (BUDGET seconds a call): the resolution study of iss
   resumable; restore_ckpt
   for n in 16 12 24; do necking $n 1 _floor0.5; done
   send_back ;;
-AD) # session 13, resumable (BUDGET seconds a call): the neck's last millimetre concentrates in a slice of material
-    # far thinner than r0/16 (docs/VALIDATION.md section 3): the bar with its layers twice as close for |z| < r0/2
-    # (back to dx over the next r0; --midplane-refinement 0.5), time scale 3, at r0/16 and r0/12 (r0/8 on the CPU),
-    # against the uniform r0/16 run (0.390 at 7 mm, H100); then batch AC's r0/16 at time scale 1 with the P-30 floor
+AD) # session 13 -> 14, resumable (BUDGET seconds a call): the neck's last millimetre concentrates in a slice of
+    # material far thinner than r0/16 (docs/VALIDATION.md section 3), so the bar gets layers RATIO dx apart for
+    # |z| < r0/2 (back to dx over the next r0; --midplane-refinement), time scale 3. Session 13 ran r0/16 at 0.5
+    # (0.343 at 7 mm, H100, 427 s) and r0/12 at 0.5 to 2.4 mm (its checkpoint in .gpu/ckpt). Next: the family at
+    # ratio 0.5 (r0/8, r0/12, r0/16: layers r0/16, r0/24, r0/32), then r0/16 at 0.25 (layers r0/64, ~550 000 steps),
+    # then batch AC's r0/16 at time scale 1 with the P-30 floor
   resumable; restore_ckpt
-  for n in 16 12; do
-    run1 necking_n${n}_ts3_graded0.5 python scenes/necking_bar.py --device cuda:0 --dx $(python -c "print(6.413e-3/$n)") \
-      --time-scale 3 --midplane-refinement 0.5 --refined-length 3.2065e-3 --refinement-ramp 6.413e-3
+  for spec in "16 0.5" "8 0.5" "12 0.5" "16 0.25"; do set -- $spec
+    run1 necking_n$1_ts3_graded$2 python scenes/necking_bar.py --device cuda:0 --dx $(python -c "print(6.413e-3/$1)") \
+      --time-scale 3 --midplane-refinement $2 --refined-length 3.2065e-3 --refinement-ramp 6.413e-3
   done
   necking 16 1 _floor0.5
   send_back ;;
