@@ -61,7 +61,9 @@ def correction_matrix(
         e = neighbours[a, k]
         b = neighbour_index(e)
         d = xa - image_point(e, a, X[b], planes)
-        dk = ka - image_point(e, a, K[b], planes)  # d itself on a uniform lattice
+        dk = d
+        if graded != 0:  # the kernel coordinates (on a uniform lattice they are X)
+            dk = ka - image_point(e, a, K[b], planes)
         M += V[b] * wp.outer(wendland_c2_grad(dk, h), -dk)
         dmin = wp.min(dmin, wp.length(d))
     min_distance[a] = dmin

@@ -69,7 +69,7 @@ def pair_sum(
     """(V_a W_b A + W_a V_b B) gw [m^2 x units of A]: V the volumes, W the kernel volumes (W = V on a uniform lattice,
     where it is V_a V_b (A + B) gw, the pair form of P-22). On a graded lattice the weights that make the corrected
     sums exact are the kernel volumes, and this mix keeps the flux the exact adjoint of the gradient (energy) and a
-    constant stress force-free inside the body (tests/test_particles.py)."""
+    constant stress force-free inside the body (tests/test_kernel_correction.py)."""
     if graded == 0:
         return (Va * Vb) * ((A + B) * gw)
     return (Va * Wb) * (A * gw) + (Wa * Vb) * (B * gw)
@@ -142,10 +142,11 @@ def conservation_rates(
         e = neighbours[a, k]
         b = neighbour_index(e)
         dX = image_point(e, a, X[b], planes) - xa
-        gw = wendland_c2_grad(ka - image_point(e, a, K[b], planes), h_smooth)
         Vb = V[b]
+        gw = wendland_c2_grad(-dX, h_smooth)
         Wb = Wa
-        if graded != 0:
+        if graded != 0:  # the kernel on the kernel coordinates (on a uniform lattice they are X: no second load)
+            gw = wendland_c2_grad(ka - image_point(e, a, K[b], planes), h_smooth)
             Wb = W[b]
         Lb = image_tensor(e, a, L[b], planes)
         pair = pair_sum(Va, Vb, Wa, Wb, PLa, image_tensor(e, a, PL[b], planes), gw, graded)
