@@ -302,11 +302,11 @@ AD) # session 13 -> 14, resumable (BUDGET seconds a call): the neck's last milli
     # ratio 0.5 (r0/8, r0/12, r0/16: layers r0/16, r0/24, r0/32), then r0/16 at 0.25 (layers r0/64, ~550 000 steps),
     # then batch AC's r0/16 at time scale 1 with the P-30 floor
   resumable; restore_ckpt
-  for spec in "8 0.5" "12 0.5" "16 0.25"; do set -- $spec  # r0/16 at 0.5: done in session 13
+  # session 14 order: the finest layers first (the 7 mm answer), then the ratio-0.5 family, then r0/8 at 0.25
+  for spec in "16 0.25" "12 0.5" "8 0.5" "8 0.25"; do set -- $spec  # r0/16 at 0.5: done in session 13
     run1 necking_n$1_ts3_graded$2 python scenes/necking_bar.py --device cuda:0 --dx $(python -c "print(6.413e-3/$1)") \
       --time-scale 3 --midplane-refinement $2 --refined-length 3.2065e-3 --refinement-ramp 6.413e-3
   done
-  necking 16 1 _floor0.5
   send_back ;;
 Y)  # session 10: a block of lanes per particle in the neighbour passes (prediction in PERFORMANCE.md) on the 1e6
     # block, the identity check with lanes, then batch W (hub dx 0.5 mm, plate dx 1 mm, necking r0/32) with the
