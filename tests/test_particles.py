@@ -217,6 +217,10 @@ def test_axial_grading_maps_a_uniform_lattice_to_finer_layers_near_the_plane():
     kz = np.unique(body.kernel_positions[:, 2])
     assert np.allclose(np.diff(kz), np.diff(kz)[0], rtol=1e-9) and abs(np.diff(kz)[0] / dx - 1) < 0.05
     assert np.array_equal(body.kernel_positions[:, :2], body.positions[:, :2])
+    # the cells in kernel coordinates (volume over stretch) are the uniform lattice's: a fine layer's as a coarse one's
+    kper = np.array([body.kernel_volumes[body.positions[:, 2] == zk].sum() for zk in layers])
+    assert abs(kper[0] / kper[-2] - 1) < 1e-9 and body.kernel_volumes.shape == (body.count,)
+    assert ws.cylinder(3e-3, (0.0, 12e-3), dx, "quarter").kernel_volumes is None
 
 
 def test_graded_lattice_is_refused_where_its_kernel_would_be_wrong(copper):
@@ -225,6 +229,10 @@ def test_graded_lattice_is_refused_where_its_kernel_would_be_wrong(copper):
         ws.cylinder(3e-3, (-4e-3, 4e-3), 0.5e-3, "quarter", symmetry_z=[-4e-3], z_grading=g)
     with pytest.raises(ws.InputError, match="ratio"):
         ws.AxialGrading(1.5, 1e-3, 1e-3)
+    with pytest.raises(ws.InputError, match="without kernel_positions"):
+        ws.Body(np.zeros((2, 3)), np.ones(2), 1e-3, kernel_stretch=np.ones((2, 3)))
+    with pytest.raises(ws.InputError, match="needs kernel_stretch"):
+        ws.Body(np.zeros((2, 3)), np.ones(2), 1e-3, kernel_positions=np.zeros((2, 3)))
     body = ws.cylinder(3e-3, (0.0, 4e-3), 0.5e-3, "quarter", symmetry_z=[0.0], z_grading=g)
     with pytest.raises(ws.InputError, match="reference_interval=0"):
         ws.Simulation(ws.Scene(body, copper), ws.SolverSettings(reference_interval=1))

@@ -58,9 +58,9 @@ class Body:
             positions were mapped from [m], shape (N, 3): the smoothing kernel is evaluated there, so that it
             spans about the same number of neighbours everywhere and shrinks with the spacing. None (default):
             a uniform lattice, the kernel on the positions.
-        kernel_volumes: For a graded lattice, the particles' cells in the kernel positions [m^3] (the weights of
-            the kernel sums), shape (N,); None with ``kernel_positions`` None.
-        kernel_stretch: For a graded lattice, the map's local spacing ratios dX/dK along x, y, z [-], shape (N, 3).
+        kernel_stretch: For a graded lattice, the map's local spacing ratios dX/dK along x, y, z [-], shape (N, 3)
+            (required with ``kernel_positions``); the cells in kernel coordinates follow from it
+            (:attr:`kernel_volumes`).
         min_spacing: The finest spacing of the lattice [m] (dx if uniform; set by the graded generators).
     """
 
@@ -70,7 +70,6 @@ class Body:
     symmetry_planes: list[SymmetryPlane] = field(default_factory=list)
     plane_layer: bool = False
     kernel_positions: np.ndarray | None = None
-    kernel_volumes: np.ndarray | None = None
     kernel_stretch: np.ndarray | None = None
     min_spacing: float | None = None
 
@@ -85,14 +84,13 @@ class Body:
             self.kernel_positions = np.ascontiguousarray(self.kernel_positions, dtype=np.float64).reshape(-1, 3)
             if len(self.kernel_positions) != len(self.positions):
                 raise InputError("kernel_positions and positions differ in length.")
-            if self.kernel_volumes is None or self.kernel_stretch is None:
-                raise InputError("a graded lattice needs kernel_volumes and kernel_stretch with its kernel_positions.")
+            if self.kernel_stretch is None:
+                raise InputError("a graded lattice needs kernel_stretch (dX/dK per axis) with its kernel_positions.")
             self.kernel_stretch = np.ascontiguousarray(self.kernel_stretch, dtype=np.float64).reshape(-1, 3)
-            self.kernel_volumes = np.ascontiguousarray(self.kernel_volumes, dtype=np.float64).reshape(-1)
-            if len(self.kernel_volumes) != len(self.positions) or not np.all(self.kernel_volumes > 0):
-                raise InputError("kernel_volumes must be one positive volume [m^3] per particle.")
             if len(self.kernel_stretch) != len(self.positions) or not np.all(self.kernel_stretch > 0):
-                raise InputError("kernel_stretch must be three positive ratios per particle.")
+                raise InputError("kernel_stretch must be three positive ratios dX/dK per particle, shape (N, 3).")
+        elif self.kernel_stretch is not None:
+            raise InputError("kernel_stretch was given without kernel_positions: give both (graded) or neither.")
         if self.min_spacing is None:
             self.min_spacing = float(self.dx)
 
@@ -100,6 +98,12 @@ class Body:
     def count(self) -> int:
         """Number of particles."""
         return len(self.positions)
+
+    @property
+    def kernel_volumes(self) -> np.ndarray | None:
+        """For a graded lattice, the particles' cells in kernel coordinates [m^3], shape (N,): the volumes over
+        the product of the stretches (the weights of the kernel sums); None on a uniform lattice."""
+        return None if self.kernel_stretch is None else self.volumes / np.prod(self.kernel_stretch, axis=1)
 
     @property
     def volume(self) -> float:
@@ -113,10 +117,9 @@ class Body:
         if order.shape != (self.count,) or not np.array_equal(np.sort(order), np.arange(self.count)):
             raise InputError(f"reordered: the order must be a permutation of the {self.count} particle indices.")
         kernel = None if self.kernel_positions is None else self.kernel_positions[order]
-        kvol = None if self.kernel_volumes is None else self.kernel_volumes[order]
         kst = None if self.kernel_stretch is None else self.kernel_stretch[order]
         return Body(self.positions[order], self.volumes[order], self.dx, list(self.symmetry_planes), self.plane_layer,
-                    kernel, kvol, kst, self.min_spacing)  # fmt: skip
+                    kernel, kst, self.min_spacing)  # fmt: skip
 
     def in_spatial_order(self, cell: float | None = None) -> Body:
         """The particles sorted along a Z-order (Morton) curve of cubic cells of size ``cell`` [m] (default dx),
@@ -423,7 +426,7 @@ def cylinder(
     finest = float(min(dx, np.diff(zk).min())) if len(zk) > 1 else dx
     stretch = np.ones((len(pts), 3))
     stretch[:, 2] = np.repeat(slope, len(xy))
-    return Body(pts, vol, dx, planes, plane_layer, kernel, vol / stretch[:, 2], stretch, finest)
+    return Body(pts, vol, dx, planes, plane_layer, kernel, stretch, finest)
 
 
 def _ring_section(radius: float, dx: float, sector: str, rings: int | None = None) -> tuple[np.ndarray, np.ndarray]:
