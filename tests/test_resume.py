@@ -1,5 +1,7 @@
 """A resumed run gives the same history as an uninterrupted one (bitwise, same device)."""
 
+import json
+
 import numpy as np
 import pytest
 
@@ -49,6 +51,12 @@ def test_resume_equals_uninterrupted(tmp_path):
     for c in COLS:
         np.testing.assert_array_equal(a[c], b[c], err_msg=c)
     assert a["plastic_work"][-1] > 0 and a["external_work"][-1] > 0
+    # wall time: the resumed leg alone, and every leg (the first counted up to the checkpoint at step 40)
+    sf, sp = (json.loads((d / "summary.json").read_text()) for d in (full, part))
+    assert abs(sf["wall_total_s"] - sf["wall_s"]) < 0.05 * sf["wall_s"] + 0.01, "a fresh run has one leg"
+    assert sp["wall_total_s"] > sp["wall_s"] > 0
+    with np.load(part / "checkpoint.npz") as d:
+        assert json.loads(str(d["meta"]))["wall_s"] == sp["wall_total_s"], "the final checkpoint keeps the total"
     with np.load(full / "checkpoint.npz") as c, np.load(part / "checkpoint.npz") as d:
         assert sorted(c.files) == sorted(d.files)
         assert "state_F" in c.files and "state_PL" not in c.files and "state_x" not in c.files, "no scratch, no stages"

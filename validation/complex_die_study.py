@@ -31,7 +31,7 @@ sys.path.insert(0, str(ROOT))
 
 import complex_die_forging as cd  # noqa: E402
 
-from warp_sph.io import read_history  # noqa: E402
+from warp_sph.io import read_history, run_wall_s  # noqa: E402
 
 RUN_NAME = re.compile(r"dx(\d+)um(?:_(\w+))?")  # a run folder: spacing in micrometres, optional variant tag
 STROKES = tuple(cd.STROKE * t / cd.DURATION for t in cd.PAPER_TIMES)  # [m] 4.17, 8.33, 12.50, 16.665 mm
@@ -76,7 +76,7 @@ def table(args: argparse.Namespace) -> None:
         if summary.is_file():
             s = json.loads(summary.read_text())
             row.update({"particles": s.get("particles"), "steps": s.get("steps"),
-                        "wall_s": round(s.get("wall_s", 0), 1), "device": s.get("device"), "status": s.get("status"),
+                        "wall_s": round(run_wall_s(s), 1), "device": s.get("device"), "status": s.get("status"),
                         "time_scale": s.get("time_scale"), "mu": s.get("mu")})  # fmt: skip
         row["final_stroke_mm"] = 1e3 * float(h["stroke"][-1])
         for s_mm, s in zip((f"{1e3 * v:.2f}" for v in STROKES), STROKES, strict=True):

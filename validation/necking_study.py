@@ -25,7 +25,7 @@ sys.path.insert(0, str(ROOT))
 
 import necking_bar  # noqa: E402
 
-from warp_sph.io import read_history  # noqa: E402
+from warp_sph.io import read_history, run_wall_s  # noqa: E402
 
 U_MM = (2.0, 4.0, 5.0, 6.0, 7.0)
 
@@ -72,7 +72,7 @@ def table(args: argparse.Namespace) -> None:
             import json
 
             s = json.loads(summary.read_text())
-            extra.update({"particles": s.get("particles"), "wall_s": round(s.get("wall_s", 0), 1),
+            extra.update({"particles": s.get("particles"), "wall_s": round(run_wall_s(s), 1),
                           "device": s.get("device"), "status": s.get("status")})  # fmt: skip
         if "neck_radius_stretch" in h:  # the section on the mid-plane from the axial stretch (scene since session 5)
             rs = h["neck_radius_stretch"] / necking_bar.R0

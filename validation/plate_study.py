@@ -26,7 +26,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from warp_sph.io import read_history, read_reference_csv  # noqa: E402
+from warp_sph.io import read_history, read_reference_csv, run_wall_s  # noqa: E402
 
 REFERENCE = ROOT / "scenes" / "reference" / "plate_slab.csv"
 STATIONS_MM = (2, 4, 6, 8, 10, 12, 14, 16, 18, 19.5)
@@ -89,7 +89,7 @@ def analyse(run: Path, ref: dict[str, np.ndarray]) -> dict[str, object]:
         upwind_share_pct=100 * float(h["numerical_dissipation"][-1]) / w if w else float("nan"),
         particles=s["particles"],
         steps=s["steps"],
-        wall_s=s["wall_s"],
+        wall_s=run_wall_s(s),
     )
     return row
 

@@ -28,7 +28,7 @@ sys.path.insert(0, str(ROOT))
 
 import taylor_bar  # noqa: E402
 
-from warp_sph.io import read_history  # noqa: E402
+from warp_sph.io import read_history, run_wall_s  # noqa: E402
 
 # the reference of the error columns: converged radius (Foulk et al. 2021 via Mota), finest length (Mota)
 REFERENCE_RADIUS_MM = 7.22
@@ -92,7 +92,7 @@ def run_row(d: Path) -> tuple[dict, dict[str, np.ndarray]] | None:
     summary = d / "summary.json"
     if summary.exists():
         s = json.loads(summary.read_text())
-        row.update({"particles": s.get("particles"), "steps": s.get("steps"), "wall_s": round(s.get("wall_s", 0), 1),
+        row.update({"particles": s.get("particles"), "steps": s.get("steps"), "wall_s": round(run_wall_s(s), 1),
                     "device": s.get("device"), "status": s.get("status")})  # fmt: skip
         if "max_peeq" in s:
             row["max_peeq"] = s["max_peeq"]

@@ -52,6 +52,12 @@ def write_json(path: Path, obj: dict[str, Any]) -> None:
     atomic_write_bytes(path, (json.dumps(obj, indent=2, default=_jsonable) + "\n").encode())
 
 
+def run_wall_s(summary: dict[str, Any]) -> float:
+    """The wall time [s] a run took over all its legs, from its ``summary.json`` contents: ``wall_total_s``
+    (each resumed leg counted from its checkpoint), or ``wall_s`` for summaries written before it was kept."""
+    return float(summary.get("wall_total_s", summary.get("wall_s", 0.0)))
+
+
 def _jsonable(o: Any) -> Any:
     if isinstance(o, np.ndarray):
         return o.tolist()

@@ -158,7 +158,9 @@ def run_scene(
     the run with the outputs so far intact, a last frame (of the failed state, to see what went
     wrong) and ``checkpoint.npz`` of the last state that passed a health check (kept in host
     memory every ``good_state_every`` steps), so ``--resume`` restarts from before the fault
-    (e.g. with a smaller CFL number). Returns the history columns (from the start of the run)."""
+    (e.g. with a smaller CFL number). ``summary.json`` gives the wall time [s] of this leg (``wall_s``) and of
+    all legs (``wall_total_s``: each resumed leg counted from the checkpoint it started at, so the time an
+    uninterrupted run would have taken, plus the restarts). Returns the history columns (from the start of the run)."""
     out = prepare_output_dir(out)
     ckpt = out / "checkpoint.npz"
     if resume:
@@ -195,6 +197,10 @@ def run_scene(
         old = read_history(out / "history.csv")
         rows = [{c: float(old[c][i]) for c in columns} for i in range(len(old[columns[0]]))]
     wall0 = time.perf_counter()
+    wall_before = sim.wall_s  # the legs before this one (from the checkpoint resumed from; 0 for a fresh run)
+
+    def stamp() -> None:  # the wall time of all legs up to the current state, kept in snapshots and checkpoints
+        sim.wall_s = wall_before + time.perf_counter() - wall0
 
     monitor = {"min_neighbours": 10**9, "max_unsupported_particles": 0, "max_cond_L": 0.0, "max_regularised_L": 0}
 
@@ -235,10 +241,12 @@ def run_scene(
                 record(sim)
             if good_state_every and sim.step_count % good_state_every == 0:
                 sim.check_health()
+                stamp()
                 good = sim.snapshot()
             due = checkpoint_every is not None and sim.step_count % checkpoint_every == 0
             if due or time.perf_counter() - last_ckpt > 60.0 * checkpoint_minutes:
                 sim.check_health()  # never checkpoint a bad state
+                stamp()
                 sim.checkpoint(ckpt)
                 last_ckpt = time.perf_counter()
             progress.update(sim)
@@ -255,6 +263,7 @@ def run_scene(
             record(sim)
         if fw is not None:
             write_frame(sim)
+        stamp()
         if status == "completed":
             sim.checkpoint(ckpt)
         hist.close()
@@ -270,7 +279,8 @@ def run_scene(
             "dx_m": sim.dx,
             "steps": sim.step_count,
             "time_s": sim.t,
-            "wall_s": time.perf_counter() - wall0,
+            "wall_s": time.perf_counter() - wall0,  # this leg
+            "wall_total_s": sim.wall_s,  # every leg, each resumed one counted from its checkpoint
             "python": platform.python_version(),
             "settings": vars(sim.settings),
             "material": vars(sim.material),

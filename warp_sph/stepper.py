@@ -159,6 +159,7 @@ class Simulation:
 
         self.t = 0.0
         self.step_count = 0
+        self.wall_s = 0.0  # wall time [s] spent reaching this state over all legs of a resumed run (set by the runner)
         self.info = StepInfo()
         self._order: np.ndarray | None = None  # original particle of each row (None: the body's order)
         self._scratch: dict[object, wp.array] = {}  # one row buffer per dtype for reorder()
@@ -1115,6 +1116,7 @@ class Simulation:
             "capacity": self.capacity,
             "die_points": [p.tolist() for p in self.die_points],
             "reference_fresh": self._reference_fresh,
+            "wall_s": self.wall_s,
         }
         return {"meta": meta, "arrays": arrays}
 
@@ -1150,6 +1152,7 @@ class Simulation:
             if "row_order" in data.files:  # the rows as they were when it was written: the same sums
                 self._permute(np.asarray(data["row_order"]))
         self.t, self.step_count = float(meta["t"]), int(meta["step_count"])
+        self.wall_s = float(meta.get("wall_s", 0.0))  # 0 for checkpoints written before it was kept
         self.die_points = [np.array(p) for p in meta["die_points"]]
         if meta["capacity"] != self.capacity:
             self._alloc_neighbours(int(meta["capacity"]))
