@@ -308,6 +308,16 @@ AD) # session 13 -> 14, resumable (BUDGET seconds a call): the neck's last milli
       --time-scale 3 --midplane-refinement $2 --refined-length 3.2065e-3 --refinement-ramp 6.413e-3
   done
   send_back ;;
+AE) # session 14 -> 15, resumable (BUDGET seconds a call): session 14 measured r0/16 with layers r0/64 (ratio 0.25) at
+    # time scale 3: 0.316 at 7 mm (+4.3%), the curve within 4.3% (docs/VALIDATION.md section 3). Next: the family at
+    # ratio 0.25 (r0/8 resumed from its checkpoint in .gpu/ckpt, ~275 000 steps; r0/12, ~330 000 steps), then r0/16
+    # at 0.25 and time scale 1 (~1.45 million steps, ~2 500 s on an H100: two sessions, its checkpoint carried)
+  resumable; restore_ckpt
+  for spec in "8 0.25 3" "12 0.25 3" "16 0.25 1"; do set -- $spec
+    run1 necking_n$1_ts$3_graded$2 python scenes/necking_bar.py --device cuda:0 --dx $(python -c "print(6.413e-3/$1)") \
+      --time-scale $3 --midplane-refinement $2 --refined-length 3.2065e-3 --refinement-ramp 6.413e-3
+  done
+  send_back ;;
 Y)  # session 10: a block of lanes per particle in the neighbour passes (prediction in PERFORMANCE.md) on the 1e6
     # block, the identity check with lanes, then batch W (hub dx 0.5 mm, plate dx 1 mm, necking r0/32) with the
     # faster setting (LANES) for the rest of BUDGET. Ran with commit 92bd82f (the lever, measured 1.7x slower and
