@@ -312,10 +312,25 @@ AE) # session 14 -> 15, resumable (BUDGET seconds a call): session 14 measured r
     # time scale 3: 0.316 at 7 mm (+4.3%), the curve within 4.3% (docs/VALIDATION.md section 3). Next: the family at
     # ratio 0.25 (r0/8 resumed from its checkpoint in .gpu/ckpt, ~275 000 steps; r0/12, ~330 000 steps), then r0/16
     # at 0.25 and time scale 1 (~1.45 million steps, ~2 500 s on an H100: two sessions, its checkpoint carried)
+    # First (session 14's prediction in docs/PERFORMANCE.md): threads per particle in the neighbour passes
+    # (--neighbour-lanes) on the r0/16, ratio-0.25 bar, 1 to 32 lanes, and the identity check with the fastest;
+    # the runs then use the fastest (one thread per particle, 1.70 ms a step in session 14, if none is faster).
   resumable; restore_ckpt
+  if [ ! -f $d/lanes.txt ]; then
+    for l in 1 2 4 8 16 32; do
+      timeout 150 python bench/bench_scene.py necking_bar --device cuda:0 --dx $(python -c "print(6.413e-3/16)") \
+        --time-scale 3 --midplane-refinement 0.25 --refined-length 3.2065e-3 --refinement-ramp 6.413e-3 \
+        --neighbour-lanes $l --warmup 50 --steps 500 --json "$OUT/bench_necking_lanes$l.json" > $d/bench_lanes$l.log 2>&1
+    done
+    python -c "import json,glob; r={int(f.split('lanes')[-1][:-5]): json.load(open(f))['ms_per_step'] for f in
+glob.glob('$OUT/bench_necking_lanes*.json')}; print(min(r, key=r.get) if r else 1)" > $d/lanes.txt
+    timeout 120 python validation/gpu_checks.py optimised --device cuda:0 --particles 32768 --lanes $(cat $d/lanes.txt) \
+      2>&1 | q | tee "$OUT/identity_lanes.json"
+  fi
+  lanes=$(cat $d/lanes.txt)
   for spec in "8 0.25 3" "12 0.25 3" "16 0.25 1"; do set -- $spec
     run1 necking_n$1_ts$3_graded$2 python scenes/necking_bar.py --device cuda:0 --dx $(python -c "print(6.413e-3/$1)") \
-      --time-scale $3 --midplane-refinement $2 --refined-length 3.2065e-3 --refinement-ramp 6.413e-3
+      --time-scale $3 --midplane-refinement $2 --refined-length 3.2065e-3 --refinement-ramp 6.413e-3 --neighbour-lanes $lanes
   done
   send_back ;;
 Y)  # session 10: a block of lanes per particle in the neighbour passes (prediction in PERFORMANCE.md) on the 1e6

@@ -75,6 +75,145 @@ def pair_sum(
     return (Va * Wb) * (A * gw) + (Wa * Vb) * (B * gw)
 
 
+@wp.struct
+class FluxSums:
+    """Particle a's sums over (a share of) its neighbours in the flux pass: central and upwind force [N], the upwind
+    volume rate sum S^j (p^R - p^L) [m^3/s], the force of the lower and upper die's images [N] and their power [W]."""
+
+    central: wp.vec3d
+    upwind: wp.vec3d
+    volume: wp.float64
+    ghost_lo: wp.vec3d
+    ghost_hi: wp.vec3d
+    ghost_power: wp.float64
+
+
+@wp.func
+def add_flux_sums(s: FluxSums, t: FluxSums) -> FluxSums:
+    """Field by field s + t (two lanes' shares of one particle's neighbours)."""
+    r = FluxSums()
+    r.central = s.central + t.central
+    r.upwind = s.upwind + t.upwind
+    r.volume = s.volume + t.volume
+    r.ghost_lo = s.ghost_lo + t.ghost_lo
+    r.ghost_hi = s.ghost_hi + t.ghost_hi
+    r.ghost_power = s.ghost_power + t.ghost_power
+    return r
+
+
+@wp.func
+def flux_sums(
+    a: wp.int32,
+    first: wp.int32,
+    stride: wp.int32,
+    X: wp.array(dtype=wp.vec3d),
+    K: wp.array(dtype=wp.vec3d),
+    V: wp.array(dtype=wp.float64),
+    W: wp.array(dtype=wp.float64),
+    graded: wp.int32,
+    J_n: wp.array(dtype=wp.float64),
+    L: wp.array(dtype=wp.mat33d),
+    neighbours: wp.array2d(dtype=wp.int32),
+    count: wp.array(dtype=wp.int32),
+    planes: MirrorPlanes,
+    h_smooth: wp.float64,
+    waves: WaveSpeeds,
+    stab: Stabilisation,
+    v: wp.array(dtype=wp.vec3d),
+    PL: wp.array(dtype=wp.mat33d),
+    p: wp.array(dtype=wp.float64),
+    grad_v: wp.array(dtype=wp.mat33d),
+    grad_p: wp.array(dtype=wp.vec3d),
+) -> FluxSums:
+    """The pair terms of P-18..26 (central flux, D^p, D^j, the ghost dies' share) of particle a summed over its
+    neighbours first, first + stride, ... in list order.
+
+    The kernel gradient gw is evaluated on the kernel coordinates K (X itself on a uniform lattice), the pair
+    geometry (reconstruction, normal) on X; W are the kernel volumes of a graded lattice (``graded`` = 1; on a
+    uniform one W = V and ``graded`` = 0)."""
+    xa = X[a]
+    ka = K[a]
+    Va = V[a]
+    Wa = W[a]
+    La = L[a]
+    PLa = PL[a]
+    va = v[a]
+    pa = p[a]
+    Ga = grad_v[a]
+    gpa = grad_p[a]
+    rho_a = waves.rho0 / J_n[a]
+    half_lin = wp.float64(0.5) * stab.linear
+    s = FluxSums()
+    for k in range(first, count[a], stride):
+        e = neighbours[a, k]
+        b = neighbour_index(e)
+        dX = image_point(e, a, X[b], planes) - xa
+        Vb = V[b]
+        gw = wendland_c2_grad(-dX, h_smooth)
+        Wb = Wa
+        if graded != 0:  # the kernel on the kernel coordinates (on a uniform lattice they are X: no second load)
+            gw = wendland_c2_grad(ka - image_point(e, a, K[b], planes), h_smooth)
+            Wb = W[b]
+        Lb = image_tensor(e, a, L[b], planes)
+        pair = pair_sum(Va, Vb, Wa, Wb, PLa, image_tensor(e, a, PL[b], planes), gw, graded)
+        s.central += pair
+        pair_up = wp.vec3d()
+        if stab.momentum != 0 or stab.volume != 0:
+            gs_norm = (Va * Vb) * wp.length((La + Lb) * gw)  # |g_skew|
+            if graded != 0:
+                gs_norm = wp.length(pair_sum(Va, Vb, Wa, Wb, La, Lb, gw, graded))
+            rho_ave = wp.float64(0.5) * (rho_a + waves.rho0 / J_n[b])
+            if stab.momentum != 0:
+                vb = image_velocity(e, a, v[b], planes) - half_lin * (image_tensor(e, a, grad_v[b], planes) * dX)
+                jump = vb - (va + half_lin * (Ga * dX))
+                pair_up = momentum_dissipation(gs_norm, rho_ave, wp.normalize(dX), jump, waves)
+                s.upwind += pair_up
+            if stab.volume != 0:
+                pb = p[b] - half_lin * wp.dot(image_vector(e, a, grad_p[b], planes), dX)
+                jump_p = pb - (pa + half_lin * wp.dot(gpa, dX))
+                s.volume += gs_norm / (wp.float64(2.0) * rho_ave * waves.cp) * jump_p
+        side = die_crossing(e, a, planes)
+        if side == 2:
+            s.ghost_hi += pair + pair_up
+            s.ghost_power += wp.dot(pair, die_velocity(e, a, planes))
+        elif side == 1:
+            s.ghost_lo += pair + pair_up
+            s.ghost_power += wp.dot(pair, die_velocity(e, a, planes))
+    return s
+
+
+@wp.func
+def write_rates(
+    a: wp.int32,
+    s: FluxSums,
+    V: wp.array(dtype=wp.float64),
+    v: wp.array(dtype=wp.vec3d),
+    p: wp.array(dtype=wp.float64),
+    grad_v: wp.array(dtype=wp.mat33d),
+    f: wp.array(dtype=wp.mat33d),
+    h: wp.array(dtype=wp.mat33d),
+    force: wp.array(dtype=wp.vec3d),
+    upwind_force: wp.array(dtype=wp.vec3d),
+    dh_dt: wp.array(dtype=wp.mat33d),
+    dj_dt: wp.array(dtype=wp.float64),
+    dissipation_rate: wp.array(dtype=wp.float64),
+    ghost_force_lo: wp.array(dtype=wp.vec3d),
+    ghost_force_hi: wp.array(dtype=wp.vec3d),
+    ghost_power: wp.array(dtype=wp.float64),
+):
+    """Force on a [N] (central + D^p), its upwind part, dh/dt [1/s] (P-20), dj/dt [1/s], the upwind dissipation
+    rate [W] and the ghost dies' force [N] and power [W] on a, from a's neighbour sums."""
+    Ga = grad_v[a]
+    ghost_force_lo[a] = s.ghost_lo
+    ghost_force_hi[a] = s.ghost_hi
+    ghost_power[a] = s.ghost_power
+    force[a] = s.central + s.upwind
+    upwind_force[a] = s.upwind
+    dh_dt[a] = tensor_cross(f[a], Ga)
+    dj_dt[a] = wp.ddot(h[a], Ga) + s.volume / V[a]
+    dissipation_rate[a] = -(wp.dot(s.upwind, v[a]) + p[a] * s.volume)
+
+
 @wp.kernel
 def conservation_rates(
     X: wp.array(dtype=wp.vec3d),
@@ -106,78 +245,76 @@ def conservation_rates(
     ghost_force_hi: wp.array(dtype=wp.vec3d),
     ghost_power: wp.array(dtype=wp.float64),
 ):
-    """Force on a [N] (central + D^p), its upwind part, dh/dt [1/s], dj/dt [1/s], and the rate [W]
-    at which the upwind terms take energy from particle a: -(D^p . v_a) - p_a V_a (dj/dt)_upwind
-    (p_a = dU/dJ, so the second part is minus the rate of stored energy the D^j term causes);
-    summed over the particles both parts are sums of squared jumps, so non-negative.
+    """The flux pass, one thread per particle: force on a [N] (central + D^p), its upwind part, dh/dt [1/s], dj/dt
+    [1/s], and the rate [W] at which the upwind terms take energy from particle a: -(D^p . v_a) - p_a V_a
+    (dj/dt)_upwind (p_a = dU/dJ, so the second part is minus the rate of stored energy the D^j term causes); summed
+    over the particles both parts are sums of squared jumps, so non-negative.
 
     Ghost dies (flat: mirror planes flagged in ``planes.dies``; mesh: die images): ghost_force_lo/hi[a] the
     force [N] of the lower/upper die on a (the pair terms with images across it, central + upwind), ghost_power[a] the
     power [W] of the dies on a, central ghost force . die velocity (the upwind part of the die's power is
-    in the dissipation rate, which sums -D . v_a over the ghost pairs too).
-
-    The kernel gradient gw is evaluated on the kernel coordinates K (X itself on a uniform lattice), the pair
-    geometry (reconstruction, normal) on X; W are the kernel volumes of a graded lattice (``graded`` = 1; on a
-    uniform one W = V and ``graded`` = 0)."""
+    in the dissipation rate, which sums -D . v_a over the ghost pairs too)."""
     a = wp.tid()
-    xa = X[a]
-    ka = K[a]
-    Va = V[a]
-    Wa = W[a]
-    La = L[a]
-    PLa = PL[a]
-    va = v[a]
-    pa = p[a]
-    Ga = grad_v[a]
-    gpa = grad_p[a]
-    rho_a = waves.rho0 / J_n[a]
-    half_lin = wp.float64(0.5) * stab.linear
-    central = wp.vec3d()
-    upwind = wp.vec3d()
-    vol = wp.float64(0.0)
-    g_lo = wp.vec3d()
-    g_hi = wp.vec3d()
-    power = wp.float64(0.0)
-    for k in range(count[a]):
-        e = neighbours[a, k]
-        b = neighbour_index(e)
-        dX = image_point(e, a, X[b], planes) - xa
-        Vb = V[b]
-        gw = wendland_c2_grad(-dX, h_smooth)
-        Wb = Wa
-        if graded != 0:  # the kernel on the kernel coordinates (on a uniform lattice they are X: no second load)
-            gw = wendland_c2_grad(ka - image_point(e, a, K[b], planes), h_smooth)
-            Wb = W[b]
-        Lb = image_tensor(e, a, L[b], planes)
-        pair = pair_sum(Va, Vb, Wa, Wb, PLa, image_tensor(e, a, PL[b], planes), gw, graded)
-        central += pair
-        pair_up = wp.vec3d()
-        if stab.momentum != 0 or stab.volume != 0:
-            gs_norm = (Va * Vb) * wp.length((La + Lb) * gw)  # |g_skew|
-            if graded != 0:
-                gs_norm = wp.length(pair_sum(Va, Vb, Wa, Wb, La, Lb, gw, graded))
-            rho_ave = wp.float64(0.5) * (rho_a + waves.rho0 / J_n[b])
-            if stab.momentum != 0:
-                vb = image_velocity(e, a, v[b], planes) - half_lin * (image_tensor(e, a, grad_v[b], planes) * dX)
-                jump = vb - (va + half_lin * (Ga * dX))
-                pair_up = momentum_dissipation(gs_norm, rho_ave, wp.normalize(dX), jump, waves)
-                upwind += pair_up
-            if stab.volume != 0:
-                pb = p[b] - half_lin * wp.dot(image_vector(e, a, grad_p[b], planes), dX)
-                jump_p = pb - (pa + half_lin * wp.dot(gpa, dX))
-                vol += gs_norm / (wp.float64(2.0) * rho_ave * waves.cp) * jump_p
-        side = die_crossing(e, a, planes)
-        if side == 2:
-            g_hi += pair + pair_up
-            power += wp.dot(pair, die_velocity(e, a, planes))
-        elif side == 1:
-            g_lo += pair + pair_up
-            power += wp.dot(pair, die_velocity(e, a, planes))
-    ghost_force_lo[a] = g_lo
-    ghost_force_hi[a] = g_hi
-    ghost_power[a] = power
-    force[a] = central + upwind
-    upwind_force[a] = upwind
-    dh_dt[a] = tensor_cross(f[a], Ga)
-    dj_dt[a] = wp.ddot(h[a], Ga) + vol / Va
-    dissipation_rate[a] = -(wp.dot(upwind, va) + pa * vol)
+    s = flux_sums(a, 0, 1, X, K, V, W, graded, J_n, L, neighbours, count, planes, h_smooth, waves, stab,
+                  v, PL, p, grad_v, grad_p)  # fmt: skip
+    write_rates(a, s, V, v, p, grad_v, f, h, force, upwind_force, dh_dt, dj_dt, dissipation_rate,
+                ghost_force_lo, ghost_force_hi, ghost_power)  # fmt: skip
+
+
+@wp.kernel
+def conservation_rate_lanes(
+    X: wp.array(dtype=wp.vec3d),
+    K: wp.array(dtype=wp.vec3d),
+    V: wp.array(dtype=wp.float64),
+    W: wp.array(dtype=wp.float64),
+    graded: wp.int32,
+    J_n: wp.array(dtype=wp.float64),
+    L: wp.array(dtype=wp.mat33d),
+    neighbours: wp.array2d(dtype=wp.int32),
+    count: wp.array(dtype=wp.int32),
+    planes: MirrorPlanes,
+    h_smooth: wp.float64,
+    waves: WaveSpeeds,
+    stab: Stabilisation,
+    v: wp.array(dtype=wp.vec3d),
+    PL: wp.array(dtype=wp.mat33d),
+    p: wp.array(dtype=wp.float64),
+    grad_v: wp.array(dtype=wp.mat33d),
+    grad_p: wp.array(dtype=wp.vec3d),
+    lanes: wp.int32,
+    partial: wp.array2d(dtype=FluxSums),
+):
+    """The flux pass spread over ``lanes`` threads per particle (launched on (N, lanes)): lane i sums the
+    neighbours i, i + lanes, ... of particle a into partial[a, i]; :func:`conservation_rates_from_lanes` adds them."""
+    a, lane = wp.tid()
+    partial[a, lane] = flux_sums(a, lane, lanes, X, K, V, W, graded, J_n, L, neighbours, count, planes, h_smooth,
+                                 waves, stab, v, PL, p, grad_v, grad_p)  # fmt: skip
+
+
+@wp.kernel
+def conservation_rates_from_lanes(
+    partial: wp.array2d(dtype=FluxSums),
+    lanes: wp.int32,
+    V: wp.array(dtype=wp.float64),
+    v: wp.array(dtype=wp.vec3d),
+    p: wp.array(dtype=wp.float64),
+    grad_v: wp.array(dtype=wp.mat33d),
+    f: wp.array(dtype=wp.mat33d),
+    h: wp.array(dtype=wp.mat33d),
+    force: wp.array(dtype=wp.vec3d),
+    upwind_force: wp.array(dtype=wp.vec3d),
+    dh_dt: wp.array(dtype=wp.mat33d),
+    dj_dt: wp.array(dtype=wp.float64),
+    dissipation_rate: wp.array(dtype=wp.float64),
+    ghost_force_lo: wp.array(dtype=wp.vec3d),
+    ghost_force_hi: wp.array(dtype=wp.vec3d),
+    ghost_power: wp.array(dtype=wp.float64),
+):
+    """The lanes' sums of particle a added in lane order (fixed, so a run stays deterministic), then the rates of
+    :func:`write_rates`."""
+    a = wp.tid()
+    s = partial[a, 0]
+    for i in range(1, lanes):
+        s = add_flux_sums(s, partial[a, i])
+    write_rates(a, s, V, v, p, grad_v, f, h, force, upwind_force, dh_dt, dj_dt, dissipation_rate,
+                ghost_force_lo, ghost_force_hi, ghost_power)  # fmt: skip

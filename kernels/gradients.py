@@ -12,6 +12,45 @@ from kernels.sph import wendland_c2_grad
 wp.set_module_options({"enable_backward": False})
 
 
+@wp.struct
+class GradientSums:
+    """Particle a's corrected-gradient sums over (a share of) its neighbours: grad v [1/s], grad p [Pa/m]."""
+
+    gv: wp.mat33d
+    gp: wp.vec3d
+
+
+@wp.func
+def gradient_sums(
+    a: wp.int32,
+    first: wp.int32,
+    stride: wp.int32,
+    K: wp.array(dtype=wp.vec3d),
+    V: wp.array(dtype=wp.float64),
+    L: wp.array(dtype=wp.mat33d),
+    neighbours: wp.array2d(dtype=wp.int32),
+    count: wp.array(dtype=wp.int32),
+    planes: MirrorPlanes,
+    h: wp.float64,
+    v: wp.array(dtype=wp.vec3d),
+    p: wp.array(dtype=wp.float64),
+) -> GradientSums:
+    """P-17 for v and p over the neighbours first, first + stride, ... of a in list order (the kernel on the kernel
+    coordinates K: X itself on a uniform lattice)."""
+    ka = K[a]
+    va = v[a]
+    pa = p[a]
+    La = L[a]
+    s = GradientSums()
+    for k in range(first, count[a], stride):
+        e = neighbours[a, k]
+        b = neighbour_index(e)
+        gw = V[b] * (La * wendland_c2_grad(ka - image_point(e, a, K[b], planes), h))
+        s.gv += wp.outer(image_velocity(e, a, v[b], planes) - va, gw)
+        s.gp += (p[b] - pa) * gw
+    return s
+
+
 @wp.kernel
 def velocity_and_pressure_gradients(
     K: wp.array(dtype=wp.vec3d),
@@ -26,20 +65,46 @@ def velocity_and_pressure_gradients(
     grad_v: wp.array(dtype=wp.mat33d),
     grad_p: wp.array(dtype=wp.vec3d),
 ):
-    """grad v [1/s] and grad p [Pa/m] in the reference configuration of the step (the kernel on the kernel
-    coordinates K: X itself on a uniform lattice)."""
+    """grad v [1/s] and grad p [Pa/m] in the reference configuration of the step, one thread per particle."""
     a = wp.tid()
-    ka = K[a]
-    va = v[a]
-    pa = p[a]
-    La = L[a]
-    gv = wp.mat33d()
-    gp = wp.vec3d()
-    for k in range(count[a]):
-        e = neighbours[a, k]
-        b = neighbour_index(e)
-        gw = V[b] * (La * wendland_c2_grad(ka - image_point(e, a, K[b], planes), h))
-        gv += wp.outer(image_velocity(e, a, v[b], planes) - va, gw)
-        gp += (p[b] - pa) * gw
+    s = gradient_sums(a, 0, 1, K, V, L, neighbours, count, planes, h, v, p)
+    grad_v[a] = s.gv
+    grad_p[a] = s.gp
+
+
+@wp.kernel
+def gradient_lanes(
+    K: wp.array(dtype=wp.vec3d),
+    V: wp.array(dtype=wp.float64),
+    L: wp.array(dtype=wp.mat33d),
+    neighbours: wp.array2d(dtype=wp.int32),
+    count: wp.array(dtype=wp.int32),
+    planes: MirrorPlanes,
+    h: wp.float64,
+    v: wp.array(dtype=wp.vec3d),
+    p: wp.array(dtype=wp.float64),
+    lanes: wp.int32,
+    partial: wp.array2d(dtype=GradientSums),
+):
+    """The gradient pass spread over ``lanes`` threads per particle (launched on (N, lanes)): lane i sums the
+    neighbours i, i + lanes, ... of a into partial[a, i]."""
+    a, lane = wp.tid()
+    partial[a, lane] = gradient_sums(a, lane, lanes, K, V, L, neighbours, count, planes, h, v, p)
+
+
+@wp.kernel
+def gradients_from_lanes(
+    partial: wp.array2d(dtype=GradientSums),
+    lanes: wp.int32,
+    grad_v: wp.array(dtype=wp.mat33d),
+    grad_p: wp.array(dtype=wp.vec3d),
+):
+    """grad v and grad p of a: its lanes' sums added in lane order (fixed: deterministic)."""
+    a = wp.tid()
+    gv = partial[a, 0].gv
+    gp = partial[a, 0].gp
+    for i in range(1, lanes):
+        gv += partial[a, i].gv
+        gp += partial[a, i].gp
     grad_v[a] = gv
     grad_p[a] = gp

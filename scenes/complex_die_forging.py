@@ -403,6 +403,7 @@ def build(args):
         mass_scaling=args.mass_scaling,
         cfl_length_floor=args.cfl_floor,
         reorder_interval=args.reorder_every,
+        neighbour_lanes=args.neighbour_lanes,
     )
     scene = ws.Scene(body, ws.Material.copper(), dies=[bottom, top], name="complex_die_forging")
     sim = ws.Simulation(scene, settings)  # refuses particles inside a die

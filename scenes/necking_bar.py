@@ -175,6 +175,7 @@ def build(args) -> tuple[ws.Simulation, float, callable]:
         mass_scaling=args.mass_scaling,
         cfl_length_floor=args.cfl_floor,
         reorder_interval=args.reorder_every,
+        neighbour_lanes=args.neighbour_lanes,
     )
     sim = ws.Simulation(ws.Scene(body, mat, prescribed=[pulled], name="necking_bar"), settings)
 

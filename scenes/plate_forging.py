@@ -107,6 +107,7 @@ def build(args):
         mass_scaling=args.mass_scaling,
         cfl_length_floor=args.cfl_floor,
         reorder_interval=args.reorder_every,
+        neighbour_lanes=args.neighbour_lanes,
     )
     sim = ws.Simulation(ws.Scene(body, ws.Material.copper(), dies=[bottom, top], name="plate_forging"), settings)
 

@@ -144,6 +144,7 @@ def build(args) -> tuple[ws.Simulation, float, Callable[[ws.Simulation], dict[st
         mass_scaling=args.mass_scaling,
         cfl_length_floor=args.cfl_floor,
         reorder_interval=args.reorder_every,
+        neighbour_lanes=args.neighbour_lanes,
         cond_limit=args.cond_limit,
     )
     scene = ws.Scene(body, ws.Material.copper(), dies=dies, prescribed=held, initial_velocity=v0, name="taylor_bar")

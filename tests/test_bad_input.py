@@ -20,6 +20,7 @@ SCENE = str(Path(__file__).resolve().parents[1] / "scenes" / "necking_bar.py")
         (["--time-scale", "0"], "positive factor"),
         (["--out", "/proc/forbidden"], "not writable"),
         (["--resume"], "no checkpoint.npz"),
+        (["--neighbour-lanes", "0"], "threads per particle"),
     ],
 )
 def test_scene_refuses_bad_options(tmp_path, args, message):

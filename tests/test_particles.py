@@ -238,13 +238,14 @@ def test_graded_lattice_is_refused_where_its_kernel_would_be_wrong(copper):
         ws.Simulation(ws.Scene(body, copper), ws.SolverSettings(reference_interval=1))
 
 
-def test_graded_lattice_conserves_momentum(copper):
+@pytest.mark.parametrize("lanes", [1, 4])  # one thread per particle, or four sharing its neighbours
+def test_graded_lattice_conserves_momentum(copper, lanes):
     g = ws.AxialGrading(1.0 / 3.0, 1e-3, 1.5e-3)
     body = ws.cylinder(2.5e-3, (-5e-3, 5e-3), 0.5e-3, "quarter", z_grading=g)  # free ends, planes x = 0, y = 0
     rng = np.random.default_rng(3)
     v0 = rng.normal(scale=1.0, size=(body.count, 3))
     v0[:, :2] = 0.0  # the two planes hold the x and y momenta; z is free
-    settings = ws.SolverSettings(reference_interval=0)
+    settings = ws.SolverSettings(reference_interval=0, neighbour_lanes=lanes)
     sim = ws.Simulation(ws.Scene(body, copper, initial_velocity=v0), settings)
     pz0, scale = sim.linear_momentum()[2], np.sum(sim.state.mass.numpy() * np.linalg.norm(v0, axis=1))
     sim.run(steps=100)

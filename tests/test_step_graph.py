@@ -164,3 +164,31 @@ def test_every_lever_together_reproduces_the_plain_step() -> None:
     for name in ("position", "velocity", "pressure", "von_mises", "peeq", "J"):
         scale = np.abs(a[name]).max()
         assert np.abs(a[name] - b[name]).max() <= 1e-12 * scale, f"field '{name}' differs beyond round-off"
+
+
+@pytest.mark.parametrize("lanes", [3, 8])
+def test_neighbour_lanes_give_the_one_lane_result_to_round_off(lanes: int) -> None:
+    """Several threads per particle in the gradient and flux passes (SolverSettings.neighbour_lanes): the same
+    sums in another order, so the state agrees with one lane to round-off (1e-12 of each field's largest value,
+    the issue-7 criterion) and a repeat is bitwise the same (the lanes are added in a fixed order). 3 lanes do not
+    divide the neighbour counts; 8 leave some lanes of the sparse edge particles with no neighbour."""
+    scene = _pulled_block(ws.Material.copper())
+    one = _run(scene, True, 12, reference_interval=3, volume_dissipation=True)
+    many = _run(scene, True, 12, reference_interval=3, volume_dissipation=True, neighbour_lanes=lanes)
+    again = _run(scene, True, 12, reference_interval=3, volume_dissipation=True, neighbour_lanes=lanes)
+    a, b, c = one.state.numpy(), many.state.numpy(), again.state.numpy()
+    assert np.abs(a["x_n"] - scene.body.positions).max() > 1e-6 and a["e_p"].max() > 0, "the block moves and yields"
+    for name in a:
+        scale = max(np.abs(a[name]).max(), 1e-300)
+        assert np.abs(a[name] - b[name]).max() <= 1e-12 * scale, f"state '{name}' with {lanes} lanes"
+        assert np.array_equal(b[name], c[name]), f"state '{name}': {lanes} lanes not deterministic"
+    assert abs(many.energies()["plastic"] / one.energies()["plastic"] - 1) < 1e-12
+    assert many._flux_lanes.shape == (many.n, lanes) and any(not np.array_equal(a[n], b[n]) for n in a), (
+        "the lanes must have run (their sums in another order leave round-off differences)"
+    )
+
+
+def test_neighbour_lanes_are_checked() -> None:
+    for bad in (0, 65, 2.5):
+        with pytest.raises(ws.InputError, match="neighbour_lanes"):
+            ws.SolverSettings(neighbour_lanes=bad)

@@ -19,7 +19,8 @@ difference of each state array and whether the two are bitwise identical (issue 
 
 optimised: issue 7's identity check with every lever on. A shuffled elasto-plastic block (--particles, default
 32 768, random velocity of 20 m/s so that it yields) stepped 60 times plainly (no graph, no skin, the particles kept
-in their order) and optimised (graph replay, Verlet skin 0.3 dx, Z-order re-sort every 20 steps); prints the largest
+in their order) and optimised (graph replay, Verlet skin 0.3 dx, Z-order re-sort every 20 steps, --lanes threads
+per particle in the neighbour passes); prints the largest
 difference of each output field (body order) relative to the field's largest magnitude (issue 7: 1e-12 on the
 state's fields; the displacement is printed beside them).
 
@@ -140,7 +141,8 @@ def optimised(args: argparse.Namespace) -> None:
     scene = block_scene(args.particles, plastic=True, shuffle=True)
     scene.initial_velocity = 200.0 * scene.initial_velocity  # 0.1 -> 20 m/s: plastic flow within the 60 steps
     plain = ws.SolverSettings(device=args.device, graph=False)
-    fast = ws.SolverSettings(device=args.device, graph=True, verlet_skin=0.3, reorder_interval=20)
+    fast = ws.SolverSettings(device=args.device, graph=True, verlet_skin=0.3, reorder_interval=20,
+                             neighbour_lanes=args.lanes)  # fmt: skip
     out = {}
     for tag, settings in (("plain", plain), ("optimised", fast)):
         sim = ws.Simulation(scene, settings)
@@ -151,7 +153,7 @@ def optimised(args: argparse.Namespace) -> None:
     # far larger than it, is reported beside them (its round-off is the positions', not its own size's)
     state = ("position", "velocity", "pressure", "von_mises", "peeq", "J")
     u = out["plain"]["displacement"]
-    print(json.dumps({"device": args.device, "particles": int(u.shape[0]), "steps": 60,
+    print(json.dumps({"device": args.device, "particles": int(u.shape[0]), "steps": 60, "lanes": args.lanes,
                       "max_peeq": float(out["plain"]["peeq"].max()), "max_displacement_m": float(np.abs(u).max()),
                       "max_position_m": float(np.abs(out["plain"]["position"]).max()),
                       "max_rel_difference": max(worst[k] for k in state),
@@ -196,6 +198,7 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=100_000, help="soak: time steps")
     ap.add_argument("--particles", type=int, default=32_768, help="graph, optimised: particles of the block")
     ap.add_argument("--every", type=int, default=1000, help="soak: steps between records")
+    ap.add_argument("--lanes", type=int, default=1, help="optimised: SolverSettings.neighbour_lanes of the fast run")
     ap.add_argument("--out", type=Path, default=Path("results/soak"), help="soak: output folder")
     args = ap.parse_args()
     checks = {"soak": soak, "determinism": determinism, "memory": memory, "graph": graph, "optimised": optimised}

@@ -54,6 +54,14 @@ def common_parser(description: str, dx: float, end_time: float) -> argparse.Argu
         help="re-sort the particle arrays along a Z-order curve every STEPS steps (memory locality on a GPU; "
         "outputs keep the original order; 0: never; see SolverSettings.reorder_interval)",
     )
+    p.add_argument(
+        "--neighbour-lanes",
+        type=int,
+        default=1,
+        metavar="LANES",
+        help="threads per particle in the gradient and flux passes (GPU runs too small to fill the device; "
+        "the same result to round-off; see SolverSettings.neighbour_lanes)",
+    )
     p.add_argument("--frames", type=int, default=20, help="number of ParaView frames over the run (0: none)")
     p.add_argument(
         "--frame-every", type=float, default=None, help="process time between frames [s] (replaces --frames)"
@@ -96,6 +104,8 @@ def check_common(args: argparse.Namespace) -> None:
         raise InputError(f"--end-time {args.end_time} must be a positive time in seconds.")
     if args.frames < 0:
         raise InputError("--frames must be >= 0.")
+    if not 1 <= args.neighbour_lanes <= 64:
+        raise InputError(f"--neighbour-lanes {args.neighbour_lanes} must be 1 to 64 threads per particle (1: one).")
     if args.reorder_every < 0:
         raise InputError(f"--reorder-every {args.reorder_every} must be >= 0 steps (0: keep the particle order).")
     if isinstance(args.resume, str):  # --resume DIR: that run's folder is the output folder

@@ -55,6 +55,12 @@ class SolverSettings:
             a GPU, Warp's recorded launch list on the CPU) where the step allows it (no rigid or ghost
             dies): the same kernels in the same order, so the same result to the bit, with one launch
             instead of about fifteen per step. False launches every kernel from Python.
+        neighbour_lanes: Threads per particle in the two neighbour passes (gradients, fluxes) [-]: lane i sums
+            the neighbours i, i + lanes, ... and the lanes' sums are added in lane order, so a run stays
+            deterministic; the result is that of one lane up to the summation order (round-off). 1 (default):
+            one thread walks all of a particle's neighbours. More lanes shorten the chain of dependent loads
+            per thread, for runs too small to fill a GPU (a few thousand to ~1e5 particles); see
+            docs/PERFORMANCE.md for the measured effect.
     """
 
     device: str = "cpu"
@@ -75,6 +81,7 @@ class SolverSettings:
     verlet_skin: float = 0.0
     reorder_interval: int = 0
     graph: bool = True
+    neighbour_lanes: int = 1
 
     def __post_init__(self) -> None:
         if not (self.mass_scaling >= 1.0 and math.isfinite(self.mass_scaling)):
@@ -97,6 +104,9 @@ class SolverSettings:
             raise InputError(f"dt_max = {self.dt_max} s must be positive.")
         if not (0.0 <= self.verlet_skin <= 2.0):
             raise InputError(f"verlet_skin = {self.verlet_skin} must lie in [0, 2] (of dx; 0: no skin).")
+        if not (isinstance(self.neighbour_lanes, int) and 1 <= self.neighbour_lanes <= 64):
+            raise InputError(f"neighbour_lanes = {self.neighbour_lanes!r} must be an integer in [1, 64] (1: one thread "
+                             "per particle).")  # fmt: skip
         if self.reorder_interval < 0:
             raise InputError("reorder_interval must be >= 0 steps (0: keep the particle order).")
         if not self.cond_limit > 1:
