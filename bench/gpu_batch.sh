@@ -309,9 +309,10 @@ AD) # session 13 -> 14, resumable (BUDGET seconds a call): the neck's last milli
   done
   send_back ;;
 AE) # session 14 -> 15, resumable (BUDGET seconds a call): session 14 measured r0/16 with layers r0/64 (ratio 0.25) at
-    # time scale 3: 0.316 at 7 mm (+4.3%), the curve within 4.3% (docs/VALIDATION.md section 3). Next: the family at
-    # ratio 0.25 (r0/8 resumed from its checkpoint in .gpu/ckpt, ~275 000 steps; r0/12, ~330 000 steps), then r0/16
-    # at 0.25 and time scale 1 (~1.45 million steps, ~2 500 s on an H100: two sessions, its checkpoint carried)
+    # time scale 3: 0.316 at 7 mm (+4.3%), the curve within 4.3%; 16 -> 32 -> 64 layers per r0 gave 0.390 -> 0.343 ->
+    # 0.316 (docs/VALIDATION.md section 3). Next: r0/16 with layers r0/128 (ratio 0.125, ~875 000 steps: the 3% test),
+    # then the ratio-0.125 family r0/8 (~440 000 steps), r0/12 (~660 000), then the ratio-0.25 family's r0/8 (resumed
+    # from its checkpoint in .gpu/ckpt) and r0/12, then r0/16 at 0.25 and time scale 1 (~1.45 million steps)
     # First (session 14's prediction in docs/PERFORMANCE.md): threads per particle in the neighbour passes
     # (--neighbour-lanes) on the r0/16, ratio-0.25 bar, 1 to 32 lanes, and the identity check with the fastest;
     # the runs then use the fastest (one thread per particle, 1.70 ms a step in session 14, if none is faster).
@@ -328,7 +329,7 @@ glob.glob('$OUT/bench_necking_lanes*.json')}; print(min(r, key=r.get) if r else 
       2>&1 | q | tee "$OUT/identity_lanes.json"
   fi
   lanes=$(cat $d/lanes.txt)
-  for spec in "8 0.25 3" "12 0.25 3" "16 0.25 1"; do set -- $spec
+  for spec in "16 0.125 3" "8 0.125 3" "12 0.125 3" "8 0.25 3" "12 0.25 3" "16 0.25 1"; do set -- $spec
     run1 necking_n$1_ts$3_graded$2 python scenes/necking_bar.py --device cuda:0 --dx $(python -c "print(6.413e-3/$1)") \
       --time-scale $3 --midplane-refinement $2 --refined-length 3.2065e-3 --refinement-ramp 6.413e-3 --neighbour-lanes $lanes
   done
