@@ -192,3 +192,21 @@ def test_neighbour_lanes_are_checked() -> None:
     for bad in (0, 65, 2.5):
         with pytest.raises(ws.InputError, match="neighbour_lanes"):
             ws.SolverSettings(neighbour_lanes=bad)
+
+
+def test_neighbour_lanes_with_a_ghost_wall(copper: ws.Material) -> None:
+    """The lanes' sums include the ghost die's share of the pair terms: 4 lanes give one lane's wall force, upwind
+    dissipation and state to round-off."""
+    dx = 1.0e-3
+    body = ws.box((0, 0, 0), (4 * dx, 4 * dx, 4 * dx), dx, symmetry=[("x", 0.0)])
+    wall = ws.dies.FlatDie("wall", point=(0, 0, 0), normal=(0, 0, 1), ghosts=True)
+    scene = ws.Scene(body, copper, dies=[wall], initial_velocity=np.tile([0.0, 0.0, -60.0], (body.count, 1)))
+    one, four = _run(scene, True, 8), _run(scene, True, 8, neighbour_lanes=4)
+    fa, fb = one.die_reaction("wall"), four.die_reaction("wall")
+    assert fa[2] < 0 and abs(fb[2] / fa[2] - 1) < 1e-12, "the wall is pushed, by the same force"
+    a, b = one.state.numpy(), four.state.numpy()
+    for name in a:
+        assert np.abs(a[name] - b[name]).max() <= 1e-12 * max(np.abs(a[name]).max(), 1e-300), name
+    ea, eb = one.energies(), four.energies()
+    da, db = ea["numerical_dissipation"], eb["numerical_dissipation"]
+    assert da > 0 and abs(db / da - 1) < 1e-10
