@@ -255,7 +255,7 @@ class CavityGauge:
 
 # ---- the scene ---------------------------------------------------------------------------------
 def parser():
-    p = common_parser(__doc__.split("\n\n")[0], dx=1e-3, end_time=DURATION)
+    p = common_parser(__doc__.split("\n\n")[0], dx=1e-3, end_time=DURATION, history_every=20)
     p.add_argument("--mu", type=float, default=0.1, help="Coulomb friction coefficient on both dies (inf: sticking)")
     p.add_argument(
         "--friction-factor",
@@ -276,7 +276,6 @@ def parser():
     p.add_argument("--billet-radius", type=float, default=D.billet_radius, help="billet radius [m]")
     p.add_argument("--billet-height", type=float, default=D.billet_height, help="billet height [m]")
     p.add_argument("--stroke", type=float, default=STROKE, help="top-die travel [m] (the hub dies close at 16.665 mm)")
-    p.add_argument("--history-every", type=int, default=20, help="steps between history rows (monitors cost copies)")
     p.add_argument(
         "--volume-dissipation",
         action="store_true",
@@ -353,8 +352,6 @@ def build(args):
         val = getattr(args, name)
         if not (val > 0 and math.isfinite(val)):
             raise InputError(f"--{name.replace('_', '-')} {val} must be a positive number.")
-    if args.history_every < 1:
-        raise InputError("--history-every must be >= 1 step.")
     if args.dx > args.billet_height / 4 or args.dx > args.billet_radius / 4:
         lim = min(args.billet_height, args.billet_radius) / 4
         raise InputError(f"--dx {args.dx:g} m is too coarse for the billet: use at most {lim:g} m.")
@@ -790,7 +787,7 @@ def run(args) -> tuple[ws.Simulation, dict[str, np.ndarray], dict]:
             "die_speed_m_per_s": ctx["speed"], "top_die": str(args.top_die), "bottom_die": str(args.bottom_die),
             "hub_dies": ctx["hub"]}  # fmt: skip
     on_step = snapshot_recorder(out, ctx) if not args.no_snapshots else None
-    hist = run_scene(sim, out, end_time, row, COLUMNS, history_every=args.history_every, summary=info,
+    hist = run_scene(sim, out, end_time, row, COLUMNS, summary=info,
                      on_record=check, on_step=on_step, **run_options(args))  # fmt: skip
     summary = json.loads((out / "summary.json").read_text())
     summary.update(summarise(sim, hist, ctx, args))

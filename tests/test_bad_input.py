@@ -21,6 +21,7 @@ SCENE = str(Path(__file__).resolve().parents[1] / "scenes" / "necking_bar.py")
         (["--out", "/proc/forbidden"], "not writable"),
         (["--resume"], "no checkpoint.npz"),
         (["--neighbour-lanes", "0"], "threads per particle"),
+        (["--history-every", "0"], "must be >= 1 step"),
     ],
 )
 def test_scene_refuses_bad_options(tmp_path, args, message):

@@ -75,3 +75,17 @@ def test_graded_bar_matches_the_uniform_one_before_the_neck(tmp_path):
     assert abs(g["force"][-1] / u["force"][-1] - 1) < 1e-2
     assert 1.8 < g["step"][-1] / u["step"][-1] < 2.2  # the time step follows the finest layers
     assert abs(g["energy_balance_error"][-1]) < 1e-2
+
+
+def test_history_every_sets_the_rows_of_history_csv(tmp_path):
+    """--history-every (a common option of every scene): a row every N steps from step 0, and the last step."""
+    from warp_sph.io import read_history
+
+    argv = ["--dx", "1.6e-3", "--time-scale", "10", "--end-time", "1e-5", "--out", str(tmp_path), "--frames", "0",
+            "--quiet", "--history-every", "7"]  # fmt: skip
+    assert necking_bar.main(argv) == 0
+    steps = read_history(tmp_path / "history.csv")["step"].astype(int)
+    last = int(steps[-1])
+    assert last > 7 * 10  # enough rows to see the spacing
+    expected = list(range(0, last + 1, 7)) + ([last] if last % 7 else [])
+    np.testing.assert_array_equal(steps, expected)

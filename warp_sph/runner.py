@@ -18,8 +18,9 @@ from warp_sph.io import FrameWriter, HistoryWriter, prepare_output_dir, write_js
 from warp_sph.stepper import Simulation
 
 
-def common_parser(description: str, dx: float, end_time: float) -> argparse.ArgumentParser:
-    """Parser with the options every scene shares (--device --dx --out --end-time --time-scale)."""
+def common_parser(description: str, dx: float, end_time: float, history_every: int = 10) -> argparse.ArgumentParser:
+    """Parser with the options every scene shares (--device --dx --out --end-time --time-scale ...); ``dx`` [m],
+    ``end_time`` [s] and ``history_every`` [steps] are the scene's defaults."""
     p = argparse.ArgumentParser(description=description, formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     p.add_argument("--device", default="cpu", help="Warp device: cpu or cuda:0")
     p.add_argument("--dx", type=float, default=dx, help="particle spacing [m]")
@@ -62,6 +63,14 @@ def common_parser(description: str, dx: float, end_time: float) -> argparse.Argu
         help="threads per particle in the gradient and flux passes (GPU runs too small to fill the device; "
         "the same result to round-off; see SolverSettings.neighbour_lanes)",
     )
+    p.add_argument(
+        "--history-every",
+        type=int,
+        default=history_every,
+        metavar="STEPS",
+        help="steps between rows of history.csv (each row copies fields from the device: on a GPU a long run "
+        "goes faster with fewer rows; the last step is always written)",
+    )
     p.add_argument("--frames", type=int, default=20, help="number of ParaView frames over the run (0: none)")
     p.add_argument(
         "--frame-every", type=float, default=None, help="process time between frames [s] (replaces --frames)"
@@ -88,6 +97,7 @@ def run_options(args: argparse.Namespace) -> dict[str, Any]:
         "frames": args.frames,
         "frame_every": args.frame_every,
         "quiet": args.quiet,
+        "history_every": args.history_every,
         "resume": args.resume,
         "checkpoint_minutes": args.checkpoint_minutes,
         "checkpoint_every": args.checkpoint_steps,
@@ -106,6 +116,8 @@ def check_common(args: argparse.Namespace) -> None:
         raise InputError("--frames must be >= 0.")
     if not 1 <= args.neighbour_lanes <= 64:
         raise InputError(f"--neighbour-lanes {args.neighbour_lanes} must be 1 to 64 threads per particle (1: one).")
+    if args.history_every < 1:
+        raise InputError(f"--history-every {args.history_every} must be >= 1 step (1: a row every step).")
     if args.reorder_every < 0:
         raise InputError(f"--reorder-every {args.reorder_every} must be >= 0 steps (0: keep the particle order).")
     if isinstance(args.resume, str):  # --resume DIR: that run's folder is the output folder
