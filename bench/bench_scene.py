@@ -9,6 +9,9 @@ that script's parser (its defaults otherwise). The scene is built, ``--warmup`` 
 compilation, first neighbour build), then ``--steps`` timed steps, then as many steps again with each phase
 synchronised and timed (``Simulation.profile``, not part of the ms/step figure), and, with ``--cprofile``, as
 many again under Python's profiler (host time per function: launches, host-device copies, synchronisations).
+It also times what a run does besides stepping (`warp_sph.runner.run_scene`): the scene's history row with the
+support monitor (every ``--history-every`` steps in a run) and the state snapshot (every 200 steps), each the mean
+of five synchronised calls [ms].
 """
 
 from __future__ import annotations
@@ -35,7 +38,7 @@ def bench_scene(module: str, scene_args: list[str], warmup: int, steps: int, hos
     """Build ``scenes/<module>.py`` with ``scene_args`` and time its steps; returns the measurements."""
     scene = importlib.import_module(module)
     args = scene.parser().parse_args(scene_args)
-    sim = scene.build(args)[0]
+    sim, _, row = scene.build(args)
     dev = sim.device
     sim.run(steps=warmup)
     wp.synchronize_device(dev)
@@ -47,6 +50,15 @@ def bench_scene(module: str, scene_args: list[str], warmup: int, steps: int, hos
     sim.run(steps=steps)
     phases = {k: round(1e3 * v / steps, 4) for k, v in sorted(sim.profile.items(), key=lambda kv: -kv[1])}
     sim.profile = None
+    extra = {}
+    for name, call in (("history_row_ms", lambda: (row(sim), sim.support_monitor())), ("snapshot_ms", sim.snapshot)):
+        call()  # first use: any kernels compile
+        wp.synchronize_device(dev)
+        t1 = time.perf_counter()
+        for _ in range(5):
+            call()
+        wp.synchronize_device(dev)
+        extra[name] = round(1e3 * (time.perf_counter() - t1) / 5, 4)
     out = {
         "scene": module,
         "args": " ".join(scene_args),
@@ -57,6 +69,7 @@ def bench_scene(module: str, scene_args: list[str], warmup: int, steps: int, hos
         "mean_neighbours": float(np.mean(sim.count.numpy())),
         "dt_s": sim.info.dt,
         "phases_ms_per_step": phases,
+        **extra,
     }
     if host_profile:
         prof = cProfile.Profile()
