@@ -4,6 +4,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import warp_sph as ws
@@ -83,3 +84,25 @@ def test_bad_die_meshes_are_refused(tmp_path, copper):
 def test_solver_settings_out_of_range(kwargs, message):
     with pytest.raises(ws.InputError, match=message):
         ws.SolverSettings(**kwargs)
+
+
+def test_resume_refuses_other_physics_options_and_takes_other_run_options(tmp_path):
+    """--resume checks the checkpoint's solution-deciding options (time scale, material, ...) before any work;
+    options that only change how the run is done or written (lanes, history rows, device, end time) may differ."""
+    out = tmp_path / "run"
+    base = [sys.executable, SCENE, "--out", str(out), "--dx", "1.6e-3", "--frames", "0", "--quiet"]
+    first = subprocess.run([*base, "--time-scale", "10", "--end-time", "1e-6"], capture_output=True, text=True,
+                           timeout=300)  # fmt: skip
+    assert first.returncode == 0, first.stderr
+    bad = subprocess.run([*base, "--time-scale", "3", "--material", "paper", "--end-time", "2e-6", "--resume"],
+                         capture_output=True, text=True, timeout=300)  # fmt: skip
+    assert bad.returncode == 2, bad.stderr
+    assert "was started with --material classic, --time-scale 10.0" in bad.stderr, bad.stderr
+    assert "this command has --material paper, --time-scale 3.0" in bad.stderr and "Traceback" not in bad.stderr
+    ok = subprocess.run([*base, "--time-scale", "10", "--end-time", "2e-6", "--resume", "--neighbour-lanes", "2",
+                         "--history-every", "3"], capture_output=True, text=True, timeout=300)  # fmt: skip
+    assert ok.returncode == 0, ok.stderr
+    from warp_sph.io import read_history
+
+    t = read_history(out / "history.csv")["time"]  # the first leg's rows kept, then the resumed leg's to 2e-6 s
+    assert t[0] == 0 and np.any(t < 1e-6) and 0 <= t[-1] - 2e-6 < 1e-7 and np.all(np.diff(t) > 0)

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import argparse
+import hashlib
+import json
 import math
 import platform
 import sys
@@ -91,9 +93,48 @@ def common_parser(description: str, dx: float, end_time: float, history_every: i
     return p
 
 
+# options that change how a run is done or written, not its solution: a resumed run may differ in them
+NOT_PHYSICS = frozenset(
+    {"device", "out", "resume", "quiet", "frames", "frame_every", "checkpoint_minutes", "checkpoint_steps",
+     "history_every", "neighbour_lanes", "reorder_every", "end_time", "no_snapshots", "post", "parting_radius"}
+)  # fmt: skip
+
+
+def physics_options(args: argparse.Namespace) -> dict[str, Any]:
+    """The scene options that decide the solution (all but :data:`NOT_PHYSICS`), as JSON values; a file (a die's
+    STL) by its name and the SHA-256 of its contents, so that the same dies match in another checkout."""
+    out: dict[str, Any] = {}
+    for k, v in sorted(vars(args).items()):
+        if k in NOT_PHYSICS:
+            continue
+        if isinstance(v, Path):
+            v = f"{v.name} (sha256 {hashlib.sha256(v.read_bytes()).hexdigest()[:16]})" if v.is_file() else str(v)
+        out[k] = list(v) if isinstance(v, tuple) else v
+    return out
+
+
+def check_resume_options(args: argparse.Namespace, checkpoint: Path) -> None:
+    """InputError if the checkpoint was written by a run started with other solution-deciding options than
+    ``args`` (checkpoints written before the options were kept are not checked)."""
+    with np.load(checkpoint) as data:
+        saved = json.loads(str(data["meta"])).get("run_options")
+    if saved is None:
+        return
+    now = physics_options(args)
+    diff = sorted(k for k in set(saved) | set(now) if saved.get(k) != now.get(k))
+    if diff:
+        was = ", ".join(f"--{k.replace('_', '-')} {saved.get(k)}" for k in diff)
+        given = ", ".join(f"--{k.replace('_', '-')} {now.get(k)}" for k in diff)
+        raise InputError(
+            f"--resume: the run in '{checkpoint.parent}' was started with {was}, this command has {given}: resume "
+            "with the options it was started with, or start a new run in another --out folder."
+        )
+
+
 def run_options(args: argparse.Namespace) -> dict[str, Any]:
     """The keyword arguments of :func:`run_scene` that come from the common options."""
     return {
+        "options": physics_options(args),
         "frames": args.frames,
         "frame_every": args.frame_every,
         "quiet": args.quiet,
@@ -124,6 +165,8 @@ def check_common(args: argparse.Namespace) -> None:
         args.out, args.resume = Path(args.resume), True
     if args.resume and not (args.out / "checkpoint.npz").is_file():
         raise InputError(f"--resume: no checkpoint.npz in '{args.out}': give the --out folder of an earlier run.")
+    if args.resume:
+        check_resume_options(args, args.out / "checkpoint.npz")
     from warp_sph.stepper import resolve_device
 
     resolve_device(args.device)  # before any work: the device exists
@@ -171,6 +214,7 @@ def run_scene(
     checkpoint_every: int | None = None,
     good_state_every: int = 200,
     frame_every: float | None = None,
+    options: dict[str, Any] | None = None,
 ) -> dict[str, np.ndarray]:
     """Run to ``end_time`` [s] writing ``history.csv`` (every ``history_every`` steps), frames
     (particles.pvd, and die_NAME.pvd with each die's surface),
@@ -182,8 +226,11 @@ def run_scene(
     memory every ``good_state_every`` steps), so ``--resume`` restarts from before the fault
     (e.g. with a smaller CFL number). ``summary.json`` gives the wall time [s] of this leg (``wall_s``) and of
     all legs (``wall_total_s``: each resumed leg counted from the checkpoint it started at, so the time an
-    uninterrupted run would have taken, plus the restarts). Returns the history columns (from the start of the run)."""
+    uninterrupted run would have taken, plus the restarts). ``options`` (the scene's solution-deciding options,
+    :func:`physics_options`) go into the checkpoints, for ``--resume`` to check. Returns the history columns (from the
+    start of the run)."""
     out = prepare_output_dir(out)
+    sim.run_options = options
     ckpt = out / "checkpoint.npz"
     if resume:
         sim.restore(ckpt)

@@ -163,6 +163,9 @@ class Simulation:
         self.t = 0.0
         self.step_count = 0
         self.wall_s = 0.0  # wall time [s] spent reaching this state over all legs of a resumed run (set by the runner)
+        # the options a scene script was started with that decide the solution (set by the runner, kept in
+        # checkpoints so that --resume can refuse other ones)
+        self.run_options: dict[str, object] | None = None
         self.info = StepInfo()
         self._order: np.ndarray | None = None  # original particle of each row (None: the body's order)
         self._scratch: dict[object, wp.array] = {}  # one row buffer per dtype for reorder()
@@ -1130,6 +1133,7 @@ class Simulation:
             "die_points": [p.tolist() for p in self.die_points],
             "reference_fresh": self._reference_fresh,
             "wall_s": self.wall_s,
+            "run_options": self.run_options,
         }
         return {"meta": meta, "arrays": arrays}
 
