@@ -215,7 +215,7 @@ def write_rates(
 
 
 @wp.kernel
-def conservation_rates(
+def flux_sum_lanes(
     X: wp.array(dtype=wp.vec3d),
     K: wp.array(dtype=wp.vec3d),
     V: wp.array(dtype=wp.float64),
@@ -234,6 +234,25 @@ def conservation_rates(
     p: wp.array(dtype=wp.float64),
     grad_v: wp.array(dtype=wp.mat33d),
     grad_p: wp.array(dtype=wp.vec3d),
+    lanes: wp.int32,
+    partial: wp.array2d(dtype=FluxSums),
+):
+    """The flux pass on ``lanes`` threads per particle (launched on (N, lanes); one lane: one thread per particle):
+    lane i sums the pair terms of the neighbours i, i + lanes, ... of particle a into partial[a, i];
+    :func:`conservation_rates` adds them."""
+    a, lane = wp.tid()
+    partial[a, lane] = flux_sums(a, lane, lanes, X, K, V, W, graded, J_n, L, neighbours, count, planes, h_smooth,
+                                 waves, stab, v, PL, p, grad_v, grad_p)  # fmt: skip
+
+
+@wp.kernel
+def conservation_rates(
+    partial: wp.array2d(dtype=FluxSums),
+    lanes: wp.int32,
+    V: wp.array(dtype=wp.float64),
+    v: wp.array(dtype=wp.vec3d),
+    p: wp.array(dtype=wp.float64),
+    grad_v: wp.array(dtype=wp.mat33d),
     f: wp.array(dtype=wp.mat33d),
     h: wp.array(dtype=wp.mat33d),
     force: wp.array(dtype=wp.vec3d),
@@ -245,7 +264,8 @@ def conservation_rates(
     ghost_force_hi: wp.array(dtype=wp.vec3d),
     ghost_power: wp.array(dtype=wp.float64),
 ):
-    """The flux pass, one thread per particle: force on a [N] (central + D^p), its upwind part, dh/dt [1/s], dj/dt
+    """The rates of particle a from its lanes' sums (added in lane order, fixed, so a run stays deterministic;
+    one lane: its sums as they are): force on a [N] (central + D^p), its upwind part, dh/dt [1/s], dj/dt
     [1/s], and the rate [W] at which the upwind terms take energy from particle a: -(D^p . v_a) - p_a V_a
     (dj/dt)_upwind (p_a = dU/dJ, so the second part is minus the rate of stored energy the D^j term causes); summed
     over the particles both parts are sums of squared jumps, so non-negative.
@@ -254,64 +274,6 @@ def conservation_rates(
     force [N] of the lower/upper die on a (the pair terms with images across it, central + upwind), ghost_power[a] the
     power [W] of the dies on a, central ghost force . die velocity (the upwind part of the die's power is
     in the dissipation rate, which sums -D . v_a over the ghost pairs too)."""
-    a = wp.tid()
-    s = flux_sums(a, 0, 1, X, K, V, W, graded, J_n, L, neighbours, count, planes, h_smooth, waves, stab,
-                  v, PL, p, grad_v, grad_p)  # fmt: skip
-    write_rates(a, s, V, v, p, grad_v, f, h, force, upwind_force, dh_dt, dj_dt, dissipation_rate,
-                ghost_force_lo, ghost_force_hi, ghost_power)  # fmt: skip
-
-
-@wp.kernel
-def conservation_rate_lanes(
-    X: wp.array(dtype=wp.vec3d),
-    K: wp.array(dtype=wp.vec3d),
-    V: wp.array(dtype=wp.float64),
-    W: wp.array(dtype=wp.float64),
-    graded: wp.int32,
-    J_n: wp.array(dtype=wp.float64),
-    L: wp.array(dtype=wp.mat33d),
-    neighbours: wp.array2d(dtype=wp.int32),
-    count: wp.array(dtype=wp.int32),
-    planes: MirrorPlanes,
-    h_smooth: wp.float64,
-    waves: WaveSpeeds,
-    stab: Stabilisation,
-    v: wp.array(dtype=wp.vec3d),
-    PL: wp.array(dtype=wp.mat33d),
-    p: wp.array(dtype=wp.float64),
-    grad_v: wp.array(dtype=wp.mat33d),
-    grad_p: wp.array(dtype=wp.vec3d),
-    lanes: wp.int32,
-    partial: wp.array2d(dtype=FluxSums),
-):
-    """The flux pass spread over ``lanes`` threads per particle (launched on (N, lanes)): lane i sums the
-    neighbours i, i + lanes, ... of particle a into partial[a, i]; :func:`conservation_rates_from_lanes` adds them."""
-    a, lane = wp.tid()
-    partial[a, lane] = flux_sums(a, lane, lanes, X, K, V, W, graded, J_n, L, neighbours, count, planes, h_smooth,
-                                 waves, stab, v, PL, p, grad_v, grad_p)  # fmt: skip
-
-
-@wp.kernel
-def conservation_rates_from_lanes(
-    partial: wp.array2d(dtype=FluxSums),
-    lanes: wp.int32,
-    V: wp.array(dtype=wp.float64),
-    v: wp.array(dtype=wp.vec3d),
-    p: wp.array(dtype=wp.float64),
-    grad_v: wp.array(dtype=wp.mat33d),
-    f: wp.array(dtype=wp.mat33d),
-    h: wp.array(dtype=wp.mat33d),
-    force: wp.array(dtype=wp.vec3d),
-    upwind_force: wp.array(dtype=wp.vec3d),
-    dh_dt: wp.array(dtype=wp.mat33d),
-    dj_dt: wp.array(dtype=wp.float64),
-    dissipation_rate: wp.array(dtype=wp.float64),
-    ghost_force_lo: wp.array(dtype=wp.vec3d),
-    ghost_force_hi: wp.array(dtype=wp.vec3d),
-    ghost_power: wp.array(dtype=wp.float64),
-):
-    """The lanes' sums of particle a added in lane order (fixed, so a run stays deterministic), then the rates of
-    :func:`write_rates`."""
     a = wp.tid()
     s = partial[a, 0]
     for i in range(1, lanes):

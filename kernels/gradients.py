@@ -52,28 +52,7 @@ def gradient_sums(
 
 
 @wp.kernel
-def velocity_and_pressure_gradients(
-    K: wp.array(dtype=wp.vec3d),
-    V: wp.array(dtype=wp.float64),
-    L: wp.array(dtype=wp.mat33d),
-    neighbours: wp.array2d(dtype=wp.int32),
-    count: wp.array(dtype=wp.int32),
-    planes: MirrorPlanes,
-    h: wp.float64,
-    v: wp.array(dtype=wp.vec3d),
-    p: wp.array(dtype=wp.float64),
-    grad_v: wp.array(dtype=wp.mat33d),
-    grad_p: wp.array(dtype=wp.vec3d),
-):
-    """grad v [1/s] and grad p [Pa/m] in the reference configuration of the step, one thread per particle."""
-    a = wp.tid()
-    s = gradient_sums(a, 0, 1, K, V, L, neighbours, count, planes, h, v, p)
-    grad_v[a] = s.gv
-    grad_p[a] = s.gp
-
-
-@wp.kernel
-def gradient_lanes(
+def gradient_sum_lanes(
     K: wp.array(dtype=wp.vec3d),
     V: wp.array(dtype=wp.float64),
     L: wp.array(dtype=wp.mat33d),
@@ -86,20 +65,21 @@ def gradient_lanes(
     lanes: wp.int32,
     partial: wp.array2d(dtype=GradientSums),
 ):
-    """The gradient pass spread over ``lanes`` threads per particle (launched on (N, lanes)): lane i sums the
-    neighbours i, i + lanes, ... of a into partial[a, i]."""
+    """The gradient pass on ``lanes`` threads per particle (launched on (N, lanes); one lane: one thread per
+    particle): lane i sums the neighbours i, i + lanes, ... of a into partial[a, i]."""
     a, lane = wp.tid()
     partial[a, lane] = gradient_sums(a, lane, lanes, K, V, L, neighbours, count, planes, h, v, p)
 
 
 @wp.kernel
-def gradients_from_lanes(
+def velocity_and_pressure_gradients(
     partial: wp.array2d(dtype=GradientSums),
     lanes: wp.int32,
     grad_v: wp.array(dtype=wp.mat33d),
     grad_p: wp.array(dtype=wp.vec3d),
 ):
-    """grad v and grad p of a: its lanes' sums added in lane order (fixed: deterministic)."""
+    """grad v [1/s] and grad p [Pa/m] of a in the reference configuration of the step: its lanes' sums added in lane
+    order (fixed: deterministic; one lane: its sums as they are)."""
     a = wp.tid()
     gv = partial[a, 0].gv
     gp = partial[a, 0].gp

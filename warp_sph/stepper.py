@@ -70,17 +70,16 @@ def estimate_device_bytes(n: int, capacity: int, n_dies: int = 0, candidate_capa
     Per particle: every ParticleState array (counted from the dataclass itself, float64), one vec3
     force per die, the neighbour list (K int32) and its count, the Tresca scratch, output scratch
     (2 float64) and the hash grid (4 int32); with a Verlet skin the candidate list (``candidate_capacity``
-    int32), its count, the positions it was built at and the displacement scratch; with ``lanes`` > 1 threads
-    per particle the lanes' partial sums of the two neighbour passes (26 float64 a lane); plus a 5% margin for
-    the allocator's rounding.
+    int32), its count, the positions it was built at and the displacement scratch; the partial sums of the two
+    neighbour passes on ``lanes`` threads per particle (26 float64 a lane); plus a 5% margin for the allocator's
+    rounding.
     """
     one = ParticleState.create(np.zeros((1, 3)), np.ones(1), 1.0, np.zeros((1, 3)), "cpu")
     state = sum(a.capacity for a in one.numpy_arrays())
     per_particle = state + n_dies * 24 + 4 * capacity + 4 + 8 + 2 * 8 + 4 * 4
     if candidate_capacity:
         per_particle += 4 * candidate_capacity + 4 + 24 + 8
-    if lanes > 1:
-        per_particle += lanes * 26 * 8
+    per_particle += lanes * 26 * 8
     return int(1.05 * n * per_particle) + 1024 * (8 + 24 * 4 + 72)
 
 
@@ -230,9 +229,9 @@ class Simulation:
         self._ghost_force = {side: wp.zeros(self.n, dtype=wp.vec3d, device=d) for side in ("lo", "hi")}
         self._ghost_power = wp.zeros(self.n, dtype=wp.float64, device=d)
         self.lanes = self.settings.neighbour_lanes  # threads per particle in the two neighbour passes
-        if self.lanes > 1:  # the lanes' partial sums (scratch; added in lane order by the *_from_lanes kernels)
-            self._gradient_lanes = wp.zeros((self.n, self.lanes), dtype=gradients.GradientSums, device=d)
-            self._flux_lanes = wp.zeros((self.n, self.lanes), dtype=fluxes.FluxSums, device=d)
+        # the lanes' partial sums (scratch; added in lane order by the kernels that write the gradients and rates)
+        self._gradient_lanes = wp.zeros((self.n, self.lanes), dtype=gradients.GradientSums, device=d)
+        self._flux_lanes = wp.zeros((self.n, self.lanes), dtype=fluxes.FluxSums, device=d)
         self.contact_gap = 0.5 * body.dx
         self._tresca_cap = wp.zeros(self.n, dtype=wp.float64, device=d)
         self._die_structs = [self._die_struct(die) for die in scene.dies]
@@ -851,31 +850,27 @@ class Simulation:
         )
 
     def _gradients(self) -> None:
+        """P-17 / P-19: grad v and grad p, the neighbour sums on ``lanes`` threads per particle, then added."""
         s = self.state
-        inputs = [self.K, self.W, s.L, self.neighbours, self.count, self.mirror_planes, self.h, s.v, s.p]
-        if self.lanes == 1:
-            wp.launch(gradients.velocity_and_pressure_gradients, dim=self.n, inputs=inputs,
-                      outputs=[s.grad_v, s.grad_p], device=self.device)  # fmt: skip
-            return
-        wp.launch(gradients.gradient_lanes, dim=(self.n, self.lanes), inputs=[*inputs, self.lanes],
+        wp.launch(gradients.gradient_sum_lanes, dim=(self.n, self.lanes),
+                  inputs=[self.K, self.W, s.L, self.neighbours, self.count, self.mirror_planes, self.h, s.v, s.p,
+                          self.lanes],
                   outputs=[self._gradient_lanes], device=self.device)  # fmt: skip
-        wp.launch(gradients.gradients_from_lanes, dim=self.n, inputs=[self._gradient_lanes, self.lanes],
+        wp.launch(gradients.velocity_and_pressure_gradients, dim=self.n, inputs=[self._gradient_lanes, self.lanes],
                   outputs=[s.grad_v, s.grad_p], device=self.device)  # fmt: skip
 
     def _rates(self) -> None:
+        """P-18, P-20, P-21 with D^p and D^j: the pair terms on ``lanes`` threads per particle, then the rates."""
         s = self.state
-        sums = [s.X, self.K, s.V, self.W, int(self._graded), s.J, s.L, self.neighbours, self.count,
-                self.mirror_planes, self.h, self.waves, self.stab, s.v, s.PL, s.p, s.grad_v, s.grad_p]  # fmt: skip
-        rates = [s.force, s.upwind_force, s.dh_dt, s.dj_dt, s.dissipation_rate,
-                 self._ghost_force["lo"], self._ghost_force["hi"], self._ghost_power]  # fmt: skip
-        if self.lanes == 1:
-            wp.launch(fluxes.conservation_rates, dim=self.n, inputs=[*sums, s.f, s.h], outputs=rates,
-                      device=self.device)  # fmt: skip
-            return
-        wp.launch(fluxes.conservation_rate_lanes, dim=(self.n, self.lanes), inputs=[*sums, self.lanes],
+        wp.launch(fluxes.flux_sum_lanes, dim=(self.n, self.lanes),
+                  inputs=[s.X, self.K, s.V, self.W, int(self._graded), s.J, s.L, self.neighbours, self.count,
+                          self.mirror_planes, self.h, self.waves, self.stab, s.v, s.PL, s.p, s.grad_v, s.grad_p,
+                          self.lanes],
                   outputs=[self._flux_lanes], device=self.device)  # fmt: skip
-        wp.launch(fluxes.conservation_rates_from_lanes, dim=self.n,
-                  inputs=[self._flux_lanes, self.lanes, s.V, s.v, s.p, s.grad_v, s.f, s.h], outputs=rates,
+        wp.launch(fluxes.conservation_rates, dim=self.n,
+                  inputs=[self._flux_lanes, self.lanes, s.V, s.v, s.p, s.grad_v, s.f, s.h],
+                  outputs=[s.force, s.upwind_force, s.dh_dt, s.dj_dt, s.dissipation_rate, self._ghost_force["lo"],
+                           self._ghost_force["hi"], self._ghost_power],
                   device=self.device)  # fmt: skip
 
     def _ghost_die_forces(self, W: float) -> None:
