@@ -348,6 +348,11 @@ AF) # session 15 -> 16, resumable (BUDGET seconds a call): session 15 measured r
     timeout 120 python bench/bench_scene.py necking_bar --device cuda:0 --dx $(python -c "print(6.413e-3/8)") \
       --time-scale 3 --midplane-refinement 0.125 --refined-length 3.2065e-3 --refinement-ramp 6.413e-3 \
       --neighbour-lanes 4 --warmup 50 --steps 300 --json "$OUT/bench_row_n8.json" > $d/bench_row.log 2>&1
+    for l in 1 4; do  # session 15's kernels (one pair for every lane count) against its benchmark: 1.295 / 1.173 ms
+      timeout 90 python bench/bench_scene.py necking_bar --device cuda:0 --dx $(python -c "print(6.413e-3/16)") \
+        --time-scale 3 --midplane-refinement 0.25 --refined-length 3.2065e-3 --refinement-ramp 6.413e-3 \
+        --neighbour-lanes $l --warmup 50 --steps 500 --json "$OUT/bench_necking_lanes$l.json" >> $d/bench_row.log 2>&1
+    done
     touch $d/bench_row.done; }
   for group in "8,0.125,3 12,0.125,3 8,0.25,3" "12,0.25,3 16,0.25,1"; do
     for spec in $group; do IFS=, read n ratio ts <<< "$spec"
