@@ -36,6 +36,15 @@ Local refinement: ``--midplane-refinement 0.5`` puts the layers twice as close f
 (default r0), growing back to ``--dx`` over ``--refinement-ramp`` (default r0), the way a finite-element mesh is
 refined at the neck: the kernel shrinks with the layers (``warp_sph.particles.AxialGrading``), the time step
 with the finest spacing.
+
+The validated run (docs/VALIDATION.md §3, session 15: r/r0 = 0.304 at 7 mm against FE's 0.303, the whole curve
+within 0.5%; 28 014 particles, 850 076 steps, 25 minutes on one H100):
+
+    python scenes/necking_bar.py --device cuda:0 --dx 4.008125e-4 --time-scale 3 --midplane-refinement 0.125 \
+        --refined-length 3.2065e-3 --refinement-ramp 6.413e-3 --neighbour-lanes 4 --history-every 50 --out DIR
+
+Four particles across r0 with the same grading (``--dx 1.60325e-3 --midplane-refinement 0.125``, 481 particles)
+runs on one CPU core in about 40 minutes and reads 0.32 at 7 mm.
 """
 
 from __future__ import annotations
