@@ -89,3 +89,31 @@ def test_history_every_sets_the_rows_of_history_csv(tmp_path):
     assert last > 7 * 10  # enough rows to see the spacing
     expected = list(range(0, last + 1, 7)) + ([last] if last % 7 else [])
     np.testing.assert_array_equal(steps, expected)
+
+
+def test_family_checks_apply_the_acceptance_of_issue_3():
+    """validation/necking_study.py's acceptance table: families across r0 and along the layers, the finest member's
+    errors against FE, and the finest pair against the coarsest, on made-up rows with known answers."""
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "validation"))
+    import necking_study
+
+    def run(n, ratio, r7, curve):
+        return {"case": f"r0/{n} {ratio}", "particles_across_radius": n, "time_scale": 3.0,
+                "midplane_refinement": ratio, "layers_per_r0_at_midplane": n / ratio, "r_over_r0_at_7mm": r7,
+                "max_curve_error": curve}  # fmt: skip
+
+    rows = [{"case": "FE reference", "r_over_r0_at_7mm": 0.303},
+            run(8, 0.5, 0.383, 0.26), run(12, 0.5, 0.351, 0.16), run(16, 0.5, 0.343, 0.13),
+            run(16, 0.25, 0.316, 0.043), run(16, 0.125, 0.310, 0.023), run(12, 0.125, np.nan, 0.1)]  # fmt: skip
+    checks = {c["family"]: c for c in necking_study.family_checks(rows)}
+    assert set(checks) == {"across: time scale 3, ratio 0.5", "layers: time scale 3, r0/16"}  # 0.125: one run to 7 mm
+    across, layers = checks["across: time scale 3, ratio 0.5"], checks["layers: time scale 3, r0/16"]
+    assert across["members"] == "8 / 12 / 16" and across["finest_pair_closer"]
+    assert not across["seven_mm_within_3pct"] and not across["curve_within_5pct"]
+    assert abs(across["coarsest_pair_difference"] - 0.032) < 1e-12
+    assert abs(across["finest_pair_difference"] - 0.008) < 1e-12
+    assert layers["members"] == "32 / 64 / 128" and abs(layers["finest_error_at_7mm"] - (0.310 / 0.303 - 1)) < 1e-12
+    assert layers["seven_mm_within_3pct"] and layers["curve_within_5pct"] and layers["finest_pair_closer"]
+    rows[-2]["r_over_r0_at_7mm"] = 0.290  # the finest overshoots: 0.026 apart against 0.027, 4.3% below FE
+    layers = {c["family"]: c for c in necking_study.family_checks(rows)}["layers: time scale 3, r0/16"]
+    assert layers["finest_pair_closer"] and not layers["seven_mm_within_3pct"]

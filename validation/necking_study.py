@@ -5,7 +5,11 @@
 
 Writes OUT/necking_study.csv (one row per resolution: r/r0 at u = 2, 4, 5, 6, 7 mm, peak force
 and where it occurs, with the FE reference in the first row; where the history has them, the upwind
-dissipation over the plastic work put in between 4-5, 5-6 and 6-7 mm) and OUT/necking_study.png.
+dissipation over the plastic work put in between 4-5, 5-6 and 6-7 mm), OUT/necking_study.png, and
+OUT/necking_acceptance.csv: issue 3's acceptance for every family of three or more runs to 7 mm (the same time
+scale and mid-plane grading at several particle counts across r0; and the same time scale and count at several
+gradings): the finest member's error at 7 mm (within 3%?) and over the curve (within 5%?), and whether its two
+finest members are closer at 7 mm than its two coarsest.
 """
 
 from __future__ import annotations
@@ -49,6 +53,42 @@ def row_of(label: str, u_mm: np.ndarray, r_ratio: np.ndarray, force_kn: np.ndarr
     row["peak_force_kN"] = float(force_kn[k])
     row["peak_at_mm"] = float(u_mm[k])
     return row
+
+
+def family_checks(rows: list[dict]) -> list[dict]:
+    """Issue 3's acceptance for each family in ``rows`` (rows of :func:`table` with r/r0 at 7 mm): runs of one time
+    scale and grading ordered by particles across r0 ("across"), and runs of one time scale and particle count
+    ordered by layers per r0 at the mid-plane ("layers"); families of fewer than three members are skipped."""
+    done = [r for r in rows if "particles_across_radius" in r and np.isfinite(r.get("r_over_r0_at_7mm", np.nan))]
+    fe = next(r for r in rows if r["case"] == "FE reference")["r_over_r0_at_7mm"]
+    groups: dict[tuple, list[dict]] = {}
+    for r in done:
+        groups.setdefault(("across", r["time_scale"], r["midplane_refinement"]), []).append(r)
+        groups.setdefault(("layers", r["time_scale"], r["particles_across_radius"]), []).append(r)
+    out = []
+    for (kind, ts, fixed), members in groups.items():
+        key = "particles_across_radius" if kind == "across" else "layers_per_r0_at_midplane"
+        members = sorted(members, key=lambda r: r[key])
+        if len({r[key] for r in members}) < 3:
+            continue
+        r7 = [r["r_over_r0_at_7mm"] for r in members]
+        finest = members[-1]
+        err7 = r7[-1] / fe - 1.0
+        coarse, fine = abs(r7[1] - r7[0]), abs(r7[-1] - r7[-2])
+        out.append({
+            "family": f"{kind}: time scale {ts:g}, " + (f"ratio {fixed:g}" if kind == "across" else f"r0/{fixed}"),
+            "members": " / ".join(f"{r[key]:g}" for r in members),
+            "r_over_r0_at_7mm": " / ".join(f"{v:.4f}" for v in r7),
+            "finest": finest["case"],
+            "finest_error_at_7mm": err7,
+            "finest_max_curve_error": finest["max_curve_error"],
+            "coarsest_pair_difference": coarse,
+            "finest_pair_difference": fine,
+            "seven_mm_within_3pct": abs(err7) <= 0.03,
+            "curve_within_5pct": finest["max_curve_error"] <= 0.05,
+            "finest_pair_closer": fine < coarse,
+        })  # fmt: skip
+    return out
 
 
 def table(args: argparse.Namespace) -> None:
@@ -96,6 +136,12 @@ def table(args: argparse.Namespace) -> None:
         w = csv.DictWriter(fh, fieldnames=keys)
         w.writeheader()
         w.writerows(rows)
+    checks = family_checks(rows)
+    if checks:
+        with (args.out / "necking_acceptance.csv").open("w", newline="") as fh:
+            w = csv.DictWriter(fh, fieldnames=list(checks[0]))
+            w.writeheader()
+            w.writerows(checks)
     import matplotlib
 
     matplotlib.use("Agg")
@@ -118,6 +164,8 @@ def table(args: argparse.Namespace) -> None:
     fig.savefig(args.out / "necking_study.png", dpi=120)
     for r in rows:
         print(r)
+    for c in checks:
+        print(c)
 
 
 def main() -> None:
