@@ -106,3 +106,12 @@ def test_resume_refuses_other_physics_options_and_takes_other_run_options(tmp_pa
 
     t = read_history(out / "history.csv")["time"]  # the first leg's rows kept, then the resumed leg's to 2e-6 s
     assert t[0] == 0 and np.any(t < 1e-6) and 0 <= t[-1] - 2e-6 < 1e-7 and np.all(np.diff(t) > 0)
+
+
+def test_resume_from_an_unreadable_checkpoint_is_refused(tmp_path):
+    out = tmp_path / "run"
+    out.mkdir()
+    (out / "checkpoint.npz").write_text("not a checkpoint")
+    r = subprocess.run([sys.executable, SCENE, "--out", str(out), "--resume"], capture_output=True, text=True,
+                       timeout=120)  # fmt: skip
+    assert r.returncode == 2 and "is not a readable checkpoint" in r.stderr and "Traceback" not in r.stderr, r.stderr

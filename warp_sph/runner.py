@@ -116,8 +116,11 @@ def physics_options(args: argparse.Namespace) -> dict[str, Any]:
 def check_resume_options(args: argparse.Namespace, checkpoint: Path) -> None:
     """InputError if the checkpoint was written by a run started with other solution-deciding options than
     ``args`` (checkpoints written before the options were kept are not checked)."""
-    with np.load(checkpoint) as data:
-        saved = json.loads(str(data["meta"])).get("run_options")
+    try:
+        with np.load(checkpoint) as data:
+            saved = json.loads(str(data["meta"])).get("run_options")
+    except Exception as exc:  # not an npz, or not one of ours
+        raise InputError(f"--resume: '{checkpoint}' is not a readable checkpoint ({exc}); start a new run.") from exc
     if saved is None:
         return
     now = physics_options(args)
