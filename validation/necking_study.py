@@ -63,10 +63,11 @@ def family_checks(rows: list[dict]) -> list[dict]:
     fe = next(r for r in rows if r["case"] == "FE reference")["r_over_r0_at_7mm"]
     groups: dict[tuple, list[dict]] = {}
     for r in done:
-        groups.setdefault(("across", r["time_scale"], r["midplane_refinement"]), []).append(r)
-        groups.setdefault(("layers", r["time_scale"], r["particles_across_radius"]), []).append(r)
+        tag = r.get("tag", "")
+        groups.setdefault(("across", r["time_scale"], r["midplane_refinement"], tag), []).append(r)
+        groups.setdefault(("layers", r["time_scale"], r["particles_across_radius"], tag), []).append(r)
     out = []
-    for (kind, ts, fixed), members in groups.items():
+    for (kind, ts, fixed, tag), members in groups.items():
         key = "particles_across_radius" if kind == "across" else "layers_per_r0_at_midplane"
         members = sorted(members, key=lambda r: r[key])
         if len({r[key] for r in members}) < 3:
@@ -76,7 +77,8 @@ def family_checks(rows: list[dict]) -> list[dict]:
         err7 = r7[-1] / fe - 1.0
         coarse, fine = abs(r7[1] - r7[0]), abs(r7[-1] - r7[-2])
         out.append({
-            "family": f"{kind}: time scale {ts:g}, " + (f"ratio {fixed:g}" if kind == "across" else f"r0/{fixed}"),
+            "family": f"{kind}: time scale {ts:g}, " + (f"ratio {fixed:g}" if kind == "across" else f"r0/{fixed}")
+            + (f", {tag}" if tag else ""),
             "members": " / ".join(f"{r[key]:g}" for r in members),
             "r_over_r0_at_7mm": " / ".join(f"{v:.4f}" for v in r7),
             "finest": finest["case"],
@@ -96,13 +98,16 @@ def table(args: argparse.Namespace) -> None:
     rows = [row_of("FE reference", ref["end_displacement_mm"], ref["r_over_r0"], ref["force_kN"], {"dx_mm": 0})]
     curves = []
     # folders n<N> (the run action's), n<N>_ts<S> (a time scale S of other runs), n<N>_ts<S>_graded<R> (layers R dx
-    # apart near the mid-plane: --midplane-refinement R)
+    # apart near the mid-plane: --midplane-refinement R), each optionally followed by _<TAG> (other options, e.g.
+    # paper_clamped for --material paper; the tag goes into the label, and families are of one tag)
     runs = {}
     for p in args.out.iterdir():
-        m = re.fullmatch(r"n(\d+)(?:_ts([\d.]+))?(?:_graded([\d.]+))?", p.name)
+        m = re.fullmatch(r"n(\d+)(?:_ts([\d.]+))?(?:_graded([\d.]+))?(?:_([A-Za-z]\w*))?", p.name)
         if p.is_dir() and m and (p / "history.csv").exists():
-            runs[p] = (float(m.group(2)) if m.group(2) else None, int(m.group(1)), float(m.group(3) or 1.0))
-    for d, (ts, n, ratio) in sorted(runs.items(), key=lambda kv: (-(kv[1][0] or 0), -kv[1][2], kv[1][1])):
+            ts = float(m.group(2)) if m.group(2) else None
+            runs[p] = (ts, int(m.group(1)), float(m.group(3) or 1.0), m.group(4) or "")
+    key = lambda kv: (kv[1][3], -(kv[1][0] or 0), -kv[1][2], kv[1][1])  # noqa: E731
+    for d, (ts, n, ratio, tag) in sorted(runs.items(), key=key):
         h = read_history(d / "history.csv")
         u, r, f = 1e3 * h["end_displacement"], h["neck_radius"] / necking_bar.R0, 1e-3 * h["force"]
         extra = {"dx_mm": 1e3 * necking_bar.R0 / n, "particles_across_radius": n, "time_scale": ts,
@@ -129,6 +134,9 @@ def table(args: argparse.Namespace) -> None:
         label = f"r0/{n}" + (f", time scale {ts:g}" if ts is not None else "")
         if ratio != 1.0:
             label += f", layers r0/{n / ratio:g} at the mid-plane"
+        if tag:
+            label += f", {tag.replace('_', ', ')}"
+            extra["tag"] = tag
         rows.append(row_of(label, u, r, f, extra))
         curves.append((label, u, r, f))
     keys = list(dict.fromkeys(k for r in rows for k in r))
