@@ -340,9 +340,8 @@ AF) # session 15 -> 16, resumable (BUDGET seconds a call): session 15 measured r
     # (r0/8 started on the CPU in session 15: its checkpoint in .gpu/ckpt), then the ratio-0.25 family's r0/8 (resumed
     # from its checkpoint) and r0/12, then r0/16 at 0.25 and time scale 1 (the speed at a fine spacing). First the cost
     # of a history row and of a snapshot on the GPU (bench_scene, r0/8 at 0.125); the runs write a row every 50 steps
-    # (--history-every 50; was 10). The runs go side by side, three then two (one process each; a run of 3 000-12 000
-    # particles leaves the GPU idle for most of its step: r0/8 at 2 236 particles took 1.48 ms a step, r0/16 at
-    # 21 112 1.70), so their ms/step are not those of a run alone: the note says so
+    # (--history-every 50; was 10). One process at a time: side by side they only time-slice the GPU (batch O,
+    # session 5: each ~10x slower)
   resumable; restore_ckpt
   [ -f $d/bench_row.done ] || {
     timeout 120 python bench/bench_scene.py necking_bar --device cuda:0 --dx $(python -c "print(6.413e-3/8)") \
@@ -354,13 +353,10 @@ AF) # session 15 -> 16, resumable (BUDGET seconds a call): session 15 measured r
         --neighbour-lanes $l --warmup 50 --steps 500 --json "$OUT/bench_necking_lanes$l.json" >> $d/bench_row.log 2>&1
     done
     touch $d/bench_row.done; }
-  for group in "8,0.125,3 12,0.125,3 8,0.25,3" "12,0.25,3 16,0.25,1"; do
-    for spec in $group; do IFS=, read n ratio ts <<< "$spec"
-      run1 necking_n${n}_ts${ts}_graded$ratio python scenes/necking_bar.py --device cuda:0 \
-        --dx $(python -c "print(6.413e-3/$n)") --time-scale $ts --midplane-refinement $ratio --refined-length 3.2065e-3 \
-        --refinement-ramp 6.413e-3 --neighbour-lanes 4 --history-every 50 &
-    done
-    wait
+  for spec in "8 0.125 3" "12 0.125 3" "8 0.25 3" "12 0.25 3" "16 0.25 1"; do set -- $spec
+    run1 necking_n$1_ts$3_graded$2 python scenes/necking_bar.py --device cuda:0 --dx $(python -c "print(6.413e-3/$1)") \
+      --time-scale $3 --midplane-refinement $2 --refined-length 3.2065e-3 --refinement-ramp 6.413e-3 \
+      --neighbour-lanes 4 --history-every 50
   done
   send_back ;;
 Y)  # session 10: a block of lanes per particle in the neighbour passes (prediction in PERFORMANCE.md) on the 1e6
