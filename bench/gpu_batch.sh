@@ -338,26 +338,26 @@ AF) # session 15 -> 16, resumable (BUDGET seconds a call): session 15 measured r
     # time scale 3: 0.304 at 7 mm (+0.5%), the curve within 0.49% (docs/VALIDATION.md section 3); 4 lanes were the
     # fastest (docs/PERFORMANCE.md session 15). Left for issue 3: the family of that run, r0/8 and r0/12 at ratio 0.125
     # (r0/8 started on the CPU in session 15: its checkpoint in .gpu/ckpt), then the ratio-0.25 family's r0/8 (resumed
-    # from its checkpoint) and r0/12, then r0/16 at 0.25 and time scale 1 (the speed at a fine spacing). First the cost
-    # of a history row and of a snapshot on the GPU (bench_scene, r0/8 at 0.125); the runs write a row every 50 steps
+    # from its checkpoint) and r0/12, then r0/16 at 0.25 and time scale 1 (the speed at a fine spacing). After the
+    # family: the cost of a history row and of a snapshot on the GPU (bench_scene, r0/8 at 0.125) and the one-lane step
+    # of the folded kernels (r0/16 at 0.25, against session 15's 1.295 ms); the runs write a row every 50 steps
     # (--history-every 50; was 10). One process at a time: side by side they only time-slice the GPU (batch O,
     # session 5: each ~10x slower)
   resumable; restore_ckpt
-  [ -f $d/bench_row.done ] || {
-    timeout 120 python bench/bench_scene.py necking_bar --device cuda:0 --dx $(python -c "print(6.413e-3/8)") \
+  necking_af() { run1 necking_n$1_ts$3_graded$2 python scenes/necking_bar.py --device cuda:0 \
+      --dx $(python -c "print(6.413e-3/$1)") --time-scale $3 --midplane-refinement $2 --refined-length 3.2065e-3 \
+      --refinement-ramp 6.413e-3 --neighbour-lanes 4 --history-every 50; }
+  necking_af 8 0.125 3; necking_af 12 0.125 3  # the acceptance first
+  [ -f $d/bench_row.done ] || [ $(left) -lt 150 ] || {
+    timeout 60 python bench/bench_scene.py necking_bar --device cuda:0 --dx $(python -c "print(6.413e-3/8)") \
       --time-scale 3 --midplane-refinement 0.125 --refined-length 3.2065e-3 --refinement-ramp 6.413e-3 \
       --neighbour-lanes 4 --warmup 50 --steps 300 --json "$OUT/bench_row_n8.json" > $d/bench_row.log 2>&1
-    for l in 1 4; do  # session 15's kernels (one pair for every lane count) against its benchmark: 1.295 / 1.173 ms
-      timeout 90 python bench/bench_scene.py necking_bar --device cuda:0 --dx $(python -c "print(6.413e-3/16)") \
-        --time-scale 3 --midplane-refinement 0.25 --refined-length 3.2065e-3 --refinement-ramp 6.413e-3 \
-        --neighbour-lanes $l --warmup 50 --steps 500 --json "$OUT/bench_necking_lanes$l.json" >> $d/bench_row.log 2>&1
-    done
+    # session 15's folded kernels at one lane against its benchmark of the kernels before: 1.295 ms (H100)
+    timeout 60 python bench/bench_scene.py necking_bar --device cuda:0 --dx $(python -c "print(6.413e-3/16)") \
+      --time-scale 3 --midplane-refinement 0.25 --refined-length 3.2065e-3 --refinement-ramp 6.413e-3 \
+      --neighbour-lanes 1 --warmup 50 --steps 500 --json "$OUT/bench_necking_lanes1.json" >> $d/bench_row.log 2>&1
     touch $d/bench_row.done; }
-  for spec in "8 0.125 3" "12 0.125 3" "8 0.25 3" "12 0.25 3" "16 0.25 1"; do set -- $spec
-    run1 necking_n$1_ts$3_graded$2 python scenes/necking_bar.py --device cuda:0 --dx $(python -c "print(6.413e-3/$1)") \
-      --time-scale $3 --midplane-refinement $2 --refined-length 3.2065e-3 --refinement-ramp 6.413e-3 \
-      --neighbour-lanes 4 --history-every 50
-  done
+  necking_af 8 0.25 3; necking_af 12 0.25 3; necking_af 16 0.25 1
   send_back ;;
 Y)  # session 10: a block of lanes per particle in the neighbour passes (prediction in PERFORMANCE.md) on the 1e6
     # block, the identity check with lanes, then batch W (hub dx 0.5 mm, plate dx 1 mm, necking r0/32) with the
