@@ -101,11 +101,8 @@ def add_flux_sums(s: FluxSums, t: FluxSums) -> FluxSums:
     return r
 
 
-@wp.func
-def flux_sums(
-    a: wp.int32,
-    first: wp.int32,
-    stride: wp.int32,
+@wp.kernel
+def flux_sum_lanes(
     X: wp.array(dtype=wp.vec3d),
     K: wp.array(dtype=wp.vec3d),
     V: wp.array(dtype=wp.float64),
@@ -124,13 +121,17 @@ def flux_sums(
     p: wp.array(dtype=wp.float64),
     grad_v: wp.array(dtype=wp.mat33d),
     grad_p: wp.array(dtype=wp.vec3d),
-) -> FluxSums:
-    """The pair terms of P-18..26 (central flux, D^p, D^j, the ghost dies' share) of particle a summed over its
-    neighbours first, first + stride, ... in list order.
+    lanes: wp.int32,
+    partial: wp.array2d(dtype=FluxSums),
+):
+    """The flux pass on ``lanes`` threads per particle (launched on (N, lanes); one lane: one thread per particle):
+    lane i sums the pair terms of P-18..26 (central flux, D^p, D^j, the ghost dies' share) of the neighbours i,
+    i + lanes, ... of particle a in list order into partial[a, i]; :func:`conservation_rates` adds them.
 
     The kernel gradient gw is evaluated on the kernel coordinates K (X itself on a uniform lattice), the pair
     geometry (reconstruction, normal) on X; W are the kernel volumes of a graded lattice (``graded`` = 1; on a
     uniform one W = V and ``graded`` = 0)."""
+    a, lane = wp.tid()
     xa = X[a]
     ka = K[a]
     Va = V[a]
@@ -144,7 +145,7 @@ def flux_sums(
     rho_a = waves.rho0 / J_n[a]
     half_lin = wp.float64(0.5) * stab.linear
     s = FluxSums()
-    for k in range(first, count[a], stride):
+    for k in range(lane, count[a], lanes):
         e = neighbours[a, k]
         b = neighbour_index(e)
         dX = image_point(e, a, X[b], planes) - xa
@@ -179,70 +180,7 @@ def flux_sums(
         elif side == 1:
             s.ghost_lo += pair + pair_up
             s.ghost_power += wp.dot(pair, die_velocity(e, a, planes))
-    return s
-
-
-@wp.func
-def write_rates(
-    a: wp.int32,
-    s: FluxSums,
-    V: wp.array(dtype=wp.float64),
-    v: wp.array(dtype=wp.vec3d),
-    p: wp.array(dtype=wp.float64),
-    grad_v: wp.array(dtype=wp.mat33d),
-    f: wp.array(dtype=wp.mat33d),
-    h: wp.array(dtype=wp.mat33d),
-    force: wp.array(dtype=wp.vec3d),
-    upwind_force: wp.array(dtype=wp.vec3d),
-    dh_dt: wp.array(dtype=wp.mat33d),
-    dj_dt: wp.array(dtype=wp.float64),
-    dissipation_rate: wp.array(dtype=wp.float64),
-    ghost_force_lo: wp.array(dtype=wp.vec3d),
-    ghost_force_hi: wp.array(dtype=wp.vec3d),
-    ghost_power: wp.array(dtype=wp.float64),
-):
-    """Force on a [N] (central + D^p), its upwind part, dh/dt [1/s] (P-20), dj/dt [1/s], the upwind dissipation
-    rate [W] and the ghost dies' force [N] and power [W] on a, from a's neighbour sums."""
-    Ga = grad_v[a]
-    ghost_force_lo[a] = s.ghost_lo
-    ghost_force_hi[a] = s.ghost_hi
-    ghost_power[a] = s.ghost_power
-    force[a] = s.central + s.upwind
-    upwind_force[a] = s.upwind
-    dh_dt[a] = tensor_cross(f[a], Ga)
-    dj_dt[a] = wp.ddot(h[a], Ga) + s.volume / V[a]
-    dissipation_rate[a] = -(wp.dot(s.upwind, v[a]) + p[a] * s.volume)
-
-
-@wp.kernel
-def flux_sum_lanes(
-    X: wp.array(dtype=wp.vec3d),
-    K: wp.array(dtype=wp.vec3d),
-    V: wp.array(dtype=wp.float64),
-    W: wp.array(dtype=wp.float64),
-    graded: wp.int32,
-    J_n: wp.array(dtype=wp.float64),
-    L: wp.array(dtype=wp.mat33d),
-    neighbours: wp.array2d(dtype=wp.int32),
-    count: wp.array(dtype=wp.int32),
-    planes: MirrorPlanes,
-    h_smooth: wp.float64,
-    waves: WaveSpeeds,
-    stab: Stabilisation,
-    v: wp.array(dtype=wp.vec3d),
-    PL: wp.array(dtype=wp.mat33d),
-    p: wp.array(dtype=wp.float64),
-    grad_v: wp.array(dtype=wp.mat33d),
-    grad_p: wp.array(dtype=wp.vec3d),
-    lanes: wp.int32,
-    partial: wp.array2d(dtype=FluxSums),
-):
-    """The flux pass on ``lanes`` threads per particle (launched on (N, lanes); one lane: one thread per particle):
-    lane i sums the pair terms of the neighbours i, i + lanes, ... of particle a into partial[a, i];
-    :func:`conservation_rates` adds them."""
-    a, lane = wp.tid()
-    partial[a, lane] = flux_sums(a, lane, lanes, X, K, V, W, graded, J_n, L, neighbours, count, planes, h_smooth,
-                                 waves, stab, v, PL, p, grad_v, grad_p)  # fmt: skip
+    partial[a, lane] = s
 
 
 @wp.kernel
@@ -278,5 +216,12 @@ def conservation_rates(
     s = partial[a, 0]
     for i in range(1, lanes):
         s = add_flux_sums(s, partial[a, i])
-    write_rates(a, s, V, v, p, grad_v, f, h, force, upwind_force, dh_dt, dj_dt, dissipation_rate,
-                ghost_force_lo, ghost_force_hi, ghost_power)  # fmt: skip
+    Ga = grad_v[a]
+    ghost_force_lo[a] = s.ghost_lo
+    ghost_force_hi[a] = s.ghost_hi
+    ghost_power[a] = s.ghost_power
+    force[a] = s.central + s.upwind
+    upwind_force[a] = s.upwind
+    dh_dt[a] = tensor_cross(f[a], Ga)
+    dj_dt[a] = wp.ddot(h[a], Ga) + s.volume / V[a]
+    dissipation_rate[a] = -(wp.dot(s.upwind, v[a]) + p[a] * s.volume)

@@ -20,37 +20,6 @@ class GradientSums:
     gp: wp.vec3d
 
 
-@wp.func
-def gradient_sums(
-    a: wp.int32,
-    first: wp.int32,
-    stride: wp.int32,
-    K: wp.array(dtype=wp.vec3d),
-    V: wp.array(dtype=wp.float64),
-    L: wp.array(dtype=wp.mat33d),
-    neighbours: wp.array2d(dtype=wp.int32),
-    count: wp.array(dtype=wp.int32),
-    planes: MirrorPlanes,
-    h: wp.float64,
-    v: wp.array(dtype=wp.vec3d),
-    p: wp.array(dtype=wp.float64),
-) -> GradientSums:
-    """P-17 for v and p over the neighbours first, first + stride, ... of a in list order (the kernel on the kernel
-    coordinates K: X itself on a uniform lattice)."""
-    ka = K[a]
-    va = v[a]
-    pa = p[a]
-    La = L[a]
-    s = GradientSums()
-    for k in range(first, count[a], stride):
-        e = neighbours[a, k]
-        b = neighbour_index(e)
-        gw = V[b] * (La * wendland_c2_grad(ka - image_point(e, a, K[b], planes), h))
-        s.gv += wp.outer(image_velocity(e, a, v[b], planes) - va, gw)
-        s.gp += (p[b] - pa) * gw
-    return s
-
-
 @wp.kernel
 def gradient_sum_lanes(
     K: wp.array(dtype=wp.vec3d),
@@ -66,9 +35,21 @@ def gradient_sum_lanes(
     partial: wp.array2d(dtype=GradientSums),
 ):
     """The gradient pass on ``lanes`` threads per particle (launched on (N, lanes); one lane: one thread per
-    particle): lane i sums the neighbours i, i + lanes, ... of a into partial[a, i]."""
+    particle): lane i sums P-17 for v and p over the neighbours i, i + lanes, ... of a in list order into
+    partial[a, i] (the kernel on the kernel coordinates K: X itself on a uniform lattice)."""
     a, lane = wp.tid()
-    partial[a, lane] = gradient_sums(a, lane, lanes, K, V, L, neighbours, count, planes, h, v, p)
+    ka = K[a]
+    va = v[a]
+    pa = p[a]
+    La = L[a]
+    s = GradientSums()
+    for k in range(lane, count[a], lanes):
+        e = neighbours[a, k]
+        b = neighbour_index(e)
+        gw = V[b] * (La * wendland_c2_grad(ka - image_point(e, a, K[b], planes), h))
+        s.gv += wp.outer(image_velocity(e, a, v[b], planes) - va, gw)
+        s.gp += (p[b] - pa) * gw
+    partial[a, lane] = s
 
 
 @wp.kernel
