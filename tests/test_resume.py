@@ -65,6 +65,42 @@ def test_resume_equals_uninterrupted(tmp_path):
                 np.testing.assert_array_equal(c[k], d[k], err_msg=f"final {k} differs after the resume")
 
 
+def test_sigterm_stops_after_the_step_with_a_checkpoint_of_it(tmp_path):
+    """SIGTERM (a time limit) inside the step loop: the run ends after the current step, its checkpoint is that
+    step's (nothing since the last periodic checkpoint is lost) and the resumed run is the uninterrupted one."""
+    import os
+    import signal
+
+    from warp_sph import runner
+
+    end = 6e-6
+    full = tmp_path / "full"
+    run_scene(make_sim(), full, end, row, COLS, frames=2, history_every=5, quiet=True)
+    part = tmp_path / "part"
+
+    def term(s):
+        if s.step_count == 47:
+            os.kill(os.getpid(), signal.SIGTERM)
+
+    previous = signal.signal(signal.SIGTERM, runner._terminate)
+    try:
+        with pytest.raises(runner.Terminated, match="at step 47"):
+            run_scene(make_sim(), part, end, row, COLS, frames=2, history_every=5, quiet=True, on_step=term,
+                      checkpoint_minutes=60.0)  # fmt: skip
+        assert not runner._STOP.armed, "outside the loop SIGTERM raises again"
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+    summary = json.loads((part / "summary.json").read_text())
+    assert summary["status"] == "interrupted" and summary["steps"] == 47
+    with np.load(part / "checkpoint.npz") as d:
+        assert json.loads(str(d["meta"]))["step_count"] == 47, "the checkpoint is of the step the signal came in"
+    assert read_history(part / "history.csv")["step"][-1] == 47
+    run_scene(make_sim(), part, end, row, COLS, frames=2, history_every=5, quiet=True, resume=True)
+    a, b = read_history(full / "history.csv"), read_history(part / "history.csv")
+    for c in COLS:
+        np.testing.assert_array_equal(a[c], b[c], err_msg=c)
+
+
 def test_resume_from_another_scene_is_refused(tmp_path):
     run_scene(make_sim(), tmp_path, 1e-6, row, COLS, frames=0, quiet=True)
     with pytest.raises(InputError, match="not 'other'"):

@@ -301,8 +301,20 @@ def run_scene(
     good = sim.snapshot()  # the last state known to be healthy
     status = "completed"
     message = ""
+    whole_step = True  # False while an exception may have left a step half done
+    _STOP.armed, _STOP.signum = True, None  # SIGTERM from now on ends the run after the current step
     try:
         while sim.t < end_time * (1 - 1e-12):
+            if _STOP.signum is not None:  # asked to stop (SIGTERM): a checkpoint of this whole step, then out
+                sim.check_health()
+                stamp()
+                sim.checkpoint(ckpt)
+                status = "interrupted"
+                message = (
+                    f"stopped by signal {_STOP.signum} at step {sim.step_count} (t = {sim.t:.6e} s); "
+                    f"checkpoint written, continue with --resume"
+                )
+                break
             if fw is not None and next_frame < len(frame_times) and sim.t >= frame_times[next_frame] * (1 - 1e-9):
                 write_frame(sim)
                 next_frame += 1
@@ -326,12 +338,13 @@ def run_scene(
         status, message = "unstable", str(exc)
         sim.checkpoint(ckpt, good)
         message += f" The last good state (step {good['meta']['step_count']}) is in {ckpt}."
-    except BaseException as exc:  # interrupted: keep the last periodic checkpoint, write no new one
-        status, message = "interrupted", repr(exc)
+    except BaseException as exc:  # interrupted (Ctrl-C): keep the last periodic checkpoint, write no new one
+        status, message, whole_step = "interrupted", repr(exc), False
         raise
     finally:
-        # an interruption may land inside a step (stage arrays half updated): record only whole steps
-        if status != "interrupted" and (not rows or rows[-1].get("step") != sim.step_count):
+        _STOP.armed = False
+        # an exception may land inside a step (stage arrays half updated): record only whole steps
+        if whole_step and (not rows or rows[-1].get("step") != sim.step_count):
             record(sim)
         if fw is not None:
             write_frame(sim)
@@ -370,6 +383,8 @@ def run_scene(
     result = {c: np.array([r[c] for r in rows]) for c in columns}
     x = next((c for c in ("stroke", "end_displacement") if c in result), "time")
     plot_energies(result, out / "energies.png", x)
+    if status == "interrupted":
+        raise Terminated(message)
     if status != "completed":
         raise SimulationError(message)
     return result
@@ -465,16 +480,31 @@ class Terminated(Exception):
     """The process was asked to stop (SIGTERM, e.g. a batch system's time limit)."""
 
 
+class _StopRequest:
+    """SIGTERM's flag: inside :func:`run_scene`'s step loop (``armed``) the signal only sets ``signum`` and
+    the loop stops after the step it is in, with a checkpoint of that step; outside it, it raises."""
+
+    armed = False
+    signum: int | None = None
+
+
+_STOP = _StopRequest()
+
+
 def _terminate(signum: int, frame: object) -> None:
+    if _STOP.armed:
+        _STOP.signum = signum
+        return
     raise Terminated(f"stopped by signal {signum}")
 
 
 def scene_main(main: Callable[[list[str] | None], int], argv: list[str] | None = None) -> int:
     """Run a scene's main, turning input errors into a message and exit code 2 (no traceback).
 
-    SIGTERM (a time limit, ``timeout``, a batch scheduler) ends the run like Ctrl-C: the history,
-    a last frame and summary.json (status "interrupted") are written, the last periodic
-    checkpoint is kept for ``--resume``; exit code 130.
+    SIGTERM (a time limit, ``timeout``, a batch scheduler) ends a running simulation after the step it
+    is in: a checkpoint of that step, the history, a last frame and summary.json (status
+    "interrupted") are written, so ``--resume`` loses nothing; before the step loop (setup, kernel
+    compilation) it stops at once. Ctrl-C keeps the last periodic checkpoint. Exit code 130.
     """
     import signal
 
