@@ -348,7 +348,9 @@ AF) # session 15 -> 16, resumable (BUDGET seconds a call): session 15 measured r
   necking_af() { run1 necking_n$1_ts$3_graded$2 python scenes/necking_bar.py --device cuda:0 \
       --dx $(python -c "print(6.413e-3/$1)") --time-scale $3 --midplane-refinement $2 --refined-length 3.2065e-3 \
       --refinement-ramp 6.413e-3 --neighbour-lanes 4 --history-every 50; }
-  necking_af 8 0.125 3; necking_af 12 0.125 3  # the acceptance first
+  # the acceptance first: r0/12 (the longer), then r0/8 from the checkpoint of its CPU start (session 16) when one was
+  # carried up in .gpu/ckpt
+  necking_af 12 0.125 3; necking_af 8 0.125 3
   [ -f $d/bench_row.done ] || [ $(left) -lt 150 ] || {
     timeout 60 python bench/bench_scene.py necking_bar --device cuda:0 --dx $(python -c "print(6.413e-3/8)") \
       --time-scale 3 --midplane-refinement 0.125 --refined-length 3.2065e-3 --refinement-ramp 6.413e-3 \
