@@ -31,9 +31,13 @@ run1() { local name=$1; shift; [ -f $d/$name/summary.json ] && grep -q '"complet
 hub2() { run1 hub2_dx${1}_floor0.5 python scenes/complex_die_forging.py --device cuda:0 --dx $1 --time-scale 100 \
     --ghost-dies --cfl-floor 0.5 --history-every 50; }
 # runs resumed from checkpoints carried up as .gpu/ckpt/ckpt_NAME.tgz.part-* (batches AB, AC)
-restore_ckpt() { for c in .gpu/ckpt/ckpt_*.tgz.part-aa; do [ -f "$c" ] || continue; n=${c#.gpu/ckpt/ckpt_}
-    n=${n%.tgz.part-aa}
-    [ -f $d/$n/checkpoint.npz ] || { cat .gpu/ckpt/ckpt_$n.tgz.part-* | tar xz -C $d && echo "resumed $n from .gpu/ckpt"; }
+# (session 16: or committed, as validation/checkpoints/ckpt_NAME.tgz, for they are what a new machine gets of a run;
+# .gpu/ckpt's, fresher, when both hold NAME)
+restore_ckpt() { for c in .gpu/ckpt/ckpt_*.tgz.part-aa validation/checkpoints/ckpt_*.tgz; do [ -f "$c" ] || continue
+    n=$(basename "$c"); n=${n#ckpt_}; n=${n%.part-aa}; n=${n%.tgz}
+    [ -f $d/$n/checkpoint.npz ] && continue
+    local src=".gpu/ckpt/ckpt_$n.tgz.part-*"; [ -f .gpu/ckpt/ckpt_$n.tgz.part-aa ] || src=validation/checkpoints/ckpt_$n.tgz
+    cat $src | tar xz -C $d && echo "resumed $n from $src"
   done; }
 # every run folder back as NAME.tgz (no checkpoints, no frames); an unfinished run's checkpoint and history as
 # $OUT/ckpt_NAME.tgz.part-aa, -ab, ... (15 MiB parts), to be kept in .gpu/ckpt/ and carried up next session
@@ -348,9 +352,9 @@ AF) # session 15 -> 16, resumable (BUDGET seconds a call): session 15 measured r
   necking_af() { run1 necking_n$1_ts$3_graded$2 python scenes/necking_bar.py --device cuda:0 \
       --dx $(python -c "print(6.413e-3/$1)") --time-scale $3 --midplane-refinement $2 --refined-length 3.2065e-3 \
       --refinement-ramp 6.413e-3 --neighbour-lanes 4 --history-every 50; }
-  # the acceptance first: r0/12 (the longer), then r0/8 from the checkpoint of its CPU start (session 16) when one was
-  # carried up in .gpu/ckpt
-  necking_af 12 0.125 3; necking_af 8 0.125 3
+  # the acceptance first: r0/8 from the checkpoint of its CPU start (session 16; a run finished where a short call
+  # could finish only one), then r0/12
+  necking_af 8 0.125 3; necking_af 12 0.125 3
   [ -f $d/bench_row.done ] || [ $(left) -lt 150 ] || {
     timeout 60 python bench/bench_scene.py necking_bar --device cuda:0 --dx $(python -c "print(6.413e-3/8)") \
       --time-scale 3 --midplane-refinement 0.125 --refined-length 3.2065e-3 --refinement-ramp 6.413e-3 \
