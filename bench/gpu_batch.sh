@@ -341,10 +341,10 @@ glob.glob('$OUT/bench_necking_lanes*.json')}; print(min(r, key=r.get) if r else 
 AF) # session 15 -> 16, resumable (BUDGET seconds a call): session 15 measured r0/16 with layers r0/128 (ratio 0.125) at
     # time scale 3: 0.304 at 7 mm (+0.5%), the curve within 0.49% (docs/VALIDATION.md section 3); 4 lanes were the
     # fastest (docs/PERFORMANCE.md session 15). Left for issue 3: the family of that run, r0/8 and r0/12 at ratio 0.125
-    # (r0/8 started on the CPU in session 15; that checkpoint, git-ignored, did not reach session 16's machine, so it
-    # starts from step 0), then the ratio-0.25 family's r0/8 (resumed
-    # from its checkpoint) and r0/12, then r0/16 at 0.25 and time scale 1 (the speed at a fine spacing). After the
-    # family: the cost of a history row and of a snapshot on the GPU (bench_scene, r0/8 at 0.125) and the one-lane step
+    # (r0/8 started on the CPU in session 15; that checkpoint, git-ignored, did not reach session 16's machine; started
+    # again on the CPU in session 16, its checkpoint committed in validation/checkpoints), then the ratio-0.25
+    # family's r0/8 (its session-14 checkpoint lost the same way: from step 0) and r0/12, then r0/16 at 0.25 and
+    # time scale 1 (the speed at a fine spacing). After the family: the cost of a history row and of a snapshot on the GPU (bench_scene, r0/8 at 0.125) and the one-lane step
     # of the folded kernels (r0/16 at 0.25, against session 15's 1.295 ms); the runs write a row every 50 steps
     # (--history-every 50; was 10). One process at a time: side by side they only time-slice the GPU (batch O,
     # session 5: each ~10x slower)
