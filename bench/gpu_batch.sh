@@ -50,6 +50,10 @@ send_back() { tail -n 3 $d/*.log > "$OUT/tails.txt"
 # the necking bar at r0/$1, time scale $2, with the P-30 floor at 0.5 dx when $3 is given (batches AB, AC)
 necking() { run1 necking_n$1_ts$2$3 python scenes/necking_bar.py --device cuda:0 --dx $(python -c "print(6.413e-3/$1)") \
     --time-scale $2 ${3:+--cfl-floor 0.5}; }
+# the necking bar at r0/$1, layers at ratio $2 of dx, time scale $3, 4 lanes (batches AF, AG)
+necking_af() { run1 necking_n$1_ts$3_graded$2 python scenes/necking_bar.py --device cuda:0 \
+    --dx $(python -c "print(6.413e-3/$1)") --time-scale $3 --midplane-refinement $2 --refined-length 3.2065e-3 \
+    --refinement-ramp 6.413e-3 --neighbour-lanes 4 --history-every 50; }
 case "$1" in
 A)  # ceilings, elasto-plastic block benchmark, necking resolution study
   timeout 60 python bench/ceilings.py --device cuda:0 2>&1 | tee "$OUT/ceilings.json"
@@ -338,6 +342,17 @@ glob.glob('$OUT/bench_necking_lanes*.json')}; print(min(r, key=r.get) if r else 
       --time-scale $3 --midplane-refinement $2 --refined-length 3.2065e-3 --refinement-ramp 6.413e-3 --neighbour-lanes $lanes
   done
   send_back ;;
+AG) # session 17, resumable (BUDGET seconds a call): issue 3's last point, the family of r0/16 at ratio 0.125.
+    # r0/12 first (~640 000 steps, ~880 s on an H100: the CPU would need ~37 h), then r0/8. Both run on this session's
+    # CPU meanwhile: each one's checkpoint is taken from .gpu/ckpt (packed fresh for every call) only when the GPU
+    # starts it, so that the GPU goes on from where the CPU got to
+  resumable
+  # the run's checkpoint, if one was carried up, is taken when the GPU first reaches the run (marker $d/NAME.gpu)
+  fresh() { local n=necking_n$1_ts3_graded0.125; [ -f $d/$n.gpu ] && return; [ $(left) -gt 60 ] || return 1
+    rm -rf $d/$n; restore_ckpt; touch $d/$n.gpu; }
+  fresh 12 && necking_af 12 0.125 3
+  fresh 8 && necking_af 8 0.125 3
+  send_back ;;
 AF) # session 15 -> 16, resumable (BUDGET seconds a call): session 15 measured r0/16 with layers r0/128 (ratio 0.125) at
     # time scale 3: 0.304 at 7 mm (+0.5%), the curve within 0.49% (docs/VALIDATION.md section 3); 4 lanes were the
     # fastest (docs/PERFORMANCE.md session 15). Left for issue 3: the family of that run, r0/8 and r0/12 at ratio 0.125
@@ -349,9 +364,6 @@ AF) # session 15 -> 16, resumable (BUDGET seconds a call): session 15 measured r
     # (--history-every 50; was 10). One process at a time: side by side they only time-slice the GPU (batch O,
     # session 5: each ~10x slower)
   resumable; restore_ckpt
-  necking_af() { run1 necking_n$1_ts$3_graded$2 python scenes/necking_bar.py --device cuda:0 \
-      --dx $(python -c "print(6.413e-3/$1)") --time-scale $3 --midplane-refinement $2 --refined-length 3.2065e-3 \
-      --refinement-ramp 6.413e-3 --neighbour-lanes 4 --history-every 50; }
   # the acceptance first: r0/8 from the checkpoint of its CPU start (session 16; a run finished where a short call
   # could finish only one), then r0/12
   necking_af 8 0.125 3; necking_af 12 0.125 3
