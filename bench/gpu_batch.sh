@@ -33,10 +33,10 @@ hub2() { run1 hub2_dx${1}_floor0.5 python scenes/complex_die_forging.py --device
 # runs resumed from checkpoints carried up as .gpu/ckpt/ckpt_NAME.tgz.part-* (batches AB, AC)
 # (session 16: or committed, as validation/checkpoints/ckpt_NAME.tgz, for they are what a new machine gets of a run;
 # .gpu/ckpt's, fresher, when both hold NAME)
-restore_ckpt() { for c in .gpu/ckpt/ckpt_*.tgz.part-aa validation/checkpoints/ckpt_*.tgz; do [ -f "$c" ] || continue
+restore_ckpt() { local c n src; for c in .gpu/ckpt/ckpt_*.tgz.part-aa validation/checkpoints/ckpt_*.tgz; do [ -f "$c" ] || continue
     n=$(basename "$c"); n=${n#ckpt_}; n=${n%.part-aa}; n=${n%.tgz}
     [ -f $d/$n/checkpoint.npz ] && continue
-    local src=".gpu/ckpt/ckpt_$n.tgz.part-*"; [ -f .gpu/ckpt/ckpt_$n.tgz.part-aa ] || src=validation/checkpoints/ckpt_$n.tgz
+    src=".gpu/ckpt/ckpt_$n.tgz.part-*"; [ -f .gpu/ckpt/ckpt_$n.tgz.part-aa ] || src=validation/checkpoints/ckpt_$n.tgz
     cat $src | tar xz -C $d && echo "resumed $n from $src"
   done; }
 # every run folder back as NAME.tgz (no checkpoints, no frames); an unfinished run's checkpoint and history as
