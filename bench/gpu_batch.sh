@@ -343,9 +343,9 @@ glob.glob('$OUT/bench_necking_lanes*.json')}; print(min(r, key=r.get) if r else 
   done
   send_back ;;
 AG) # session 17, resumable (BUDGET seconds a call): issue 3's last point, the family of r0/16 at ratio 0.125.
-    # r0/12 first (~640 000 steps, ~880 s on an H100: the CPU would need ~37 h), then r0/8. Both run on this session's
-    # CPU meanwhile: each one's checkpoint is taken from .gpu/ckpt (packed fresh for every call) only when the GPU
-    # starts it, so that the GPU goes on from where the CPU got to
+    # r0/12 first (~640 000 steps, ~880 s on an H100; ~42 h of one CPU core, 236 ms a step), then r0/8, which runs on
+    # the session's CPU meanwhile: each one's checkpoint is taken from .gpu/ckpt (packed fresh for every call) only when
+    # the GPU starts it, so that the GPU goes on from where the CPU got to
   resumable
   # the run's checkpoint, if one was carried up, is taken when the GPU first reaches the run (marker $d/NAME.gpu)
   fresh() { local n=necking_n$1_ts3_graded0.125; [ -f $d/$n.gpu ] && return; [ $(left) -gt 60 ] || return 1
