@@ -343,15 +343,16 @@ glob.glob('$OUT/bench_necking_lanes*.json')}; print(min(r, key=r.get) if r else 
   done
   send_back ;;
 AG) # session 17, resumable (BUDGET seconds a call): issue 3's last point, the family of r0/16 at ratio 0.125.
-    # r0/12 first (~640 000 steps, ~880 s on an H100; ~42 h of one CPU core, 236 ms a step), then r0/8, which runs on
-    # the session's CPU meanwhile: each one's checkpoint is taken from .gpu/ckpt (packed fresh for every call) only when
-    # the GPU starts it, so that the GPU goes on from where the CPU got to
+    # r0/12 (~640 000 steps, ~880 s on an H100; ~42 h of one CPU core, 236 ms a step), which runs on the session's CPU
+    # meanwhile: its checkpoint is taken from .gpu/ckpt (packed fresh for every call), or else validation/checkpoints,
+    # only when the GPU starts it, so that the GPU goes on from where the CPU got to. (r0/8 was in this batch too
+    # until session 19 finished it on the CPU.)
   resumable
   # the run's checkpoint, if one was carried up, is taken when the GPU first reaches the run (marker $d/NAME.gpu)
   fresh() { local n=necking_n$1_ts3_graded0.125; [ -f $d/$n.gpu ] && return; [ $(left) -gt 60 ] || return 1
     rm -rf $d/$n; restore_ckpt; touch $d/$n.gpu; }
   fresh 12 && necking_af 12 0.125 3
-  fresh 8 && necking_af 8 0.125 3
+  # (session 19: r0/8 finished on the CPU, 428 540 steps, 32 456 s; docs/necking/history_cpu_n8_ts3_graded0.125.csv)
   send_back ;;
 AF) # session 15 -> 16, resumable (BUDGET seconds a call): session 15 measured r0/16 with layers r0/128 (ratio 0.125) at
     # time scale 3: 0.304 at 7 mm (+0.5%), the curve within 0.49% (docs/VALIDATION.md section 3); 4 lanes were the
