@@ -150,18 +150,21 @@ def flux_sum_lanes(
         b = neighbour_index(e)
         dX = image_point(e, a, X[b], planes) - xa
         Vb = V[b]
-        gw = wendland_c2_grad(-dX, h_smooth)
+        dK = -dX  # the kernel on the kernel coordinates: on a uniform lattice they are X (no second load)
         Wb = Wa
-        if graded != 0:  # the kernel on the kernel coordinates (on a uniform lattice they are X: no second load)
-            gw = wendland_c2_grad(ka - image_point(e, a, K[b], planes), h_smooth)
+        if graded != 0:
+            dK = ka - image_point(e, a, K[b], planes)
             Wb = W[b]
+        gw = wendland_c2_grad(dK, h_smooth)
         Lb = image_tensor(e, a, L[b], planes)
         pair = pair_sum(Va, Vb, Wa, Wb, PLa, image_tensor(e, a, PL[b], planes), gw, graded)
         s.central += pair
         pair_up = wp.vec3d()
         if stab.momentum != 0 or stab.volume != 0:
-            gs_norm = (Va * Vb) * wp.length((La + Lb) * gw)  # |g_skew|
-            if graded != 0:
+            gs_norm = wp.float64(0.0)  # |g_skew|
+            if graded == 0:
+                gs_norm = (Va * Vb) * wp.length((La + Lb) * gw)
+            else:
                 gs_norm = wp.length(pair_sum(Va, Vb, Wa, Wb, La, Lb, gw, graded))
             rho_ave = wp.float64(0.5) * (rho_a + waves.rho0 / J_n[b])
             if stab.momentum != 0:
