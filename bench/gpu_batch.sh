@@ -50,8 +50,8 @@ send_back() { tail -n 3 $d/*.log > "$OUT/tails.txt"
 # the necking bar at r0/$1, time scale $2, with the P-30 floor at 0.5 dx when $3 is given (batches AB, AC)
 necking() { run1 necking_n$1_ts$2$3 python scenes/necking_bar.py --device cuda:0 --dx $(python -c "print(6.413e-3/$1)") \
     --time-scale $2 ${3:+--cfl-floor 0.5}; }
-# the necking bar at r0/$1, layers at ratio $2 of dx, time scale $3, 4 lanes (batches AF, AG)
-necking_af() { run1 necking_n$1_ts$3_graded$2 python scenes/necking_bar.py --device cuda:0 \
+# the necking bar at r0/$1, layers at ratio $2 of dx, time scale $3, 4 lanes (batches AF, AG, AH); $4 suffixes the name
+necking_af() { run1 necking_n$1_ts$3_graded$2$4 python scenes/necking_bar.py --device cuda:0 \
     --dx $(python -c "print(6.413e-3/$1)") --time-scale $3 --midplane-refinement $2 --refined-length 3.2065e-3 \
     --refinement-ramp 6.413e-3 --neighbour-lanes 4 --history-every 50; }
 case "$1" in
@@ -354,6 +354,18 @@ AG) # session 17, resumable (BUDGET seconds a call): issue 3's last point, the f
   fresh 12 && necking_af 12 0.125 3
   # (session 19: r0/8 finished on the CPU, 428 540 steps, 32 456 s; docs/necking/history_cpu_n8_ts3_graded0.125.csv)
   send_back ;;
+AH) # session 27, resumable (BUDGET seconds a call): session 27's H100 finished AG's r0/12 from the CPU's step 314 896,
+    # which completed the ratio-0.125 family (r0/8 on the CPU, r0/12 on the CPU then the GPU, r0/16 on the GPU). Here the
+    # two coarser members again from step 0 on the GPU alone: their run times on the GPU (issue 3 asks for them), and the
+    # CPU-vs-GPU agreement of whole runs (a run is deterministic on one device, not across devices)
+  resumable
+  necking_af 12 0.125 3 _gpu; necking_af 8 0.125 3 _gpu
+  send_back ;;
+AI) # session 27, one call (BUDGET seconds): r0/16 at ratio 0.125 from step 0 with today's code, as far as the budget
+    # goes, against session 15's history of the same run (docs/necking/history_h100_n16_ts3_graded0.125.csv)
+  resumable
+  necking_af 16 0.125 3 _gpu27
+  send_back; rm -f "$OUT"/ckpt_*.part-* ;;
 AF) # session 15 -> 16, resumable (BUDGET seconds a call): session 15 measured r0/16 with layers r0/128 (ratio 0.125) at
     # time scale 3: 0.304 at 7 mm (+0.5%), the curve within 0.49% (docs/VALIDATION.md section 3); 4 lanes were the
     # fastest (docs/PERFORMANCE.md session 15). Left for issue 3: the family of that run, r0/8 and r0/12 at ratio 0.125

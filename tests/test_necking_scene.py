@@ -4,6 +4,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scenes"))
 
@@ -117,3 +118,39 @@ def test_family_checks_apply_the_acceptance_of_issue_3():
     rows[-2]["r_over_r0_at_7mm"] = 0.290  # the finest overshoots: 0.026 apart against 0.027, 4.3% below FE
     layers = {c["family"]: c for c in necking_study.family_checks(rows)}["layers: time scale 3, r0/16"]
     assert layers["finest_pair_closer"] and not layers["seven_mm_within_3pct"]
+
+
+def test_compare_reports_the_largest_relative_difference_at_common_steps(tmp_path):
+    """validation/necking_study.py compare: histories of one run from two devices, matched by step (the rows one of
+    them lacks are skipped); a known perturbation of one row is reported as its relative size, a bitwise copy as 0,
+    and an odd number of files is refused before anything is written."""
+    import argparse
+    import csv
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "validation"))
+    import necking_study
+
+    cols = ["step", *necking_study.COMPARED]
+    steps = np.arange(0, 1001, 50)
+
+    def write(path, every, bump):
+        with path.open("w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(cols)
+            for s in steps[::every]:
+                radius = 6e-3 - 1e-6 * s + (bump if s == 500 else 0.0)
+                w.writerow([s, 1e-9 * s, 7e-9 * s, radius, 10.0 + s, 0.5 * s, 1e-3 * s])
+
+    a, b, c = tmp_path / "a.csv", tmp_path / "b.csv", tmp_path / "c.csv"
+    write(a, 1, 0.0), write(b, 2, 3e-9), write(c, 1, 0.0)  # b: every other row, one radius 3e-9 m off
+    out = tmp_path / "out"
+    out.mkdir()
+    with pytest.raises(SystemExit, match="two by two"):
+        necking_study.compare(argparse.Namespace(pairs=[a, b, c], out=out))
+    assert not (out / "necking_devices.csv").exists()
+    necking_study.compare(argparse.Namespace(pairs=[a, b, a, c], out=out))
+    rows = list(csv.DictReader((out / "necking_devices.csv").open()))
+    assert rows[0]["rows_compared"] == "11" and rows[0]["last_step"] == "1000"
+    assert abs(float(rows[0]["max_rel_diff_neck_radius"]) - 3e-9 / 6e-3) < 1e-15
+    assert float(rows[0]["max_rel_diff_force"]) == 0.0
+    assert all(float(rows[1][k]) == 0.0 for k in rows[1] if k.startswith("max_rel_diff"))

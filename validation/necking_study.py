@@ -5,11 +5,18 @@
 
 Writes OUT/necking_study.csv (one row per resolution: r/r0 at u = 2, 4, 5, 6, 7 mm, peak force
 and where it occurs, with the FE reference in the first row; where the history has them, the upwind
-dissipation over the plastic work put in between 4-5, 5-6 and 6-7 mm), OUT/necking_study.png, and
+dissipation over the plastic work put in between 4-5, 5-6 and 6-7 mm; the force's error against FE at 6, 6.5 and 7 mm),
+OUT/necking_study.png, and
 OUT/necking_acceptance.csv: issue 3's acceptance for every family of three or more runs to 7 mm (the same time
 scale and mid-plane grading at several particle counts across r0; and the same time scale and count at several
 gradings): the finest member's error at 7 mm (within 3%?) and over the curve (within 5%?), and whether its two
 finest members are closer at 7 mm than its two coarsest.
+
+    python validation/necking_study.py compare --pairs A.csv B.csv [C.csv D.csv ...] --out DIR
+
+compares histories of one run made on two devices (or by two versions of the code) pair by pair, at the steps both
+wrote: OUT/necking_devices.csv gets, for each pair, the rows compared, the last common step, and per column the largest
+difference relative to that column's largest magnitude (0 where every common row is bitwise the same).
 """
 
 from __future__ import annotations
@@ -129,6 +136,10 @@ def table(args: argparse.Namespace) -> None:
                 if u[-1] >= b - 5e-3:  # a history thinned to every n-th row may stop a few um short of 7 mm
                     dn, dw = (np.interp([a, b], u, h[k]) for k in ("numerical_dissipation", "plastic_work"))
                     extra[f"upwind_over_plastic_work_{a:g}_{b:g}mm"] = float((dn[1] - dn[0]) / (dw[1] - dw[0]))
+        for U in (6.0, 6.5, 7.0):  # the force against FE's as the neck thins (a thinned history may stop um short)
+            if u[-1] >= U - 5e-3:
+                fe_f = np.interp(U, ref["end_displacement_mm"], ref["force_kN"])
+                extra[f"force_error_at_{U:g}mm"] = float(np.interp(U, u, f) / fe_f - 1.0)
         ref_r = np.interp(u, ref["end_displacement_mm"], ref["r_over_r0"])
         extra["max_curve_error"] = float(np.max(np.abs(r - ref_r) / ref_r))
         label = f"r0/{n}" + (f", time scale {ts:g}" if ts is not None else "")
@@ -176,9 +187,38 @@ def table(args: argparse.Namespace) -> None:
         print(c)
 
 
+COMPARED = ("time", "end_displacement", "neck_radius", "force", "plastic_work", "kinetic_energy")
+
+
+def compare(args: argparse.Namespace) -> None:
+    if not args.pairs or len(args.pairs) % 2:
+        raise SystemExit(f"compare: --pairs takes histories two by two (A B [C D ...]); got {len(args.pairs or [])}")
+    missing = [str(p) for p in args.pairs if not p.is_file()]
+    if missing:
+        raise SystemExit("compare: no such history file: " + ", ".join(missing))
+    rows = []
+    for a, b in zip(args.pairs[::2], args.pairs[1::2], strict=True):
+        ha, hb = read_history(a), read_history(b)
+        common, ia, ib = np.intersect1d(ha["step"], hb["step"], return_indices=True)
+        if common.size == 0:
+            raise SystemExit(f"compare: {a} and {b} have no step in common")
+        row = {"a": Path(a).name, "b": Path(b).name, "rows_compared": int(common.size), "last_step": int(common[-1]),
+               "end_displacement_mm_at_last": 1e3 * float(ha["end_displacement"][ia[-1]])}  # fmt: skip
+        for c in COMPARED:
+            scale = float(np.max(np.abs(ha[c][ia]))) or 1.0
+            row[f"max_rel_diff_{c}"] = float(np.max(np.abs(ha[c][ia] - hb[c][ib]))) / scale
+        rows.append(row)
+        print(row)
+    with (args.out / "necking_devices.csv").open("w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("action", choices=["run", "table"])
+    ap.add_argument("action", choices=["run", "table", "compare"])
+    ap.add_argument("--pairs", nargs="+", type=Path, help="compare: history CSVs, two by two")
     ap.add_argument("--device", default="cpu")
     ap.add_argument("--radius-counts", type=int, nargs="+", default=[8, 12, 16], help="particles across r0")
     ap.add_argument("--time-scale", type=float, default=10.0, help="pulling speed = 1 m/s x this")
@@ -186,7 +226,7 @@ def main() -> None:
     ap.add_argument("--out", type=Path, default=Path("results/necking"))
     args = ap.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
-    run(args) if args.action == "run" else table(args)
+    {"run": run, "table": table, "compare": compare}[args.action](args)
 
 
 if __name__ == "__main__":
