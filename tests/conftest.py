@@ -24,6 +24,26 @@ def copper() -> ws.Material:
     return COPPER_ELASTIC
 
 
+# Test files by their measured run time on one CPU core, longest first (session 27, `--durations`, 2-core AMD EPYC:
+# the plate's full stroke alone is ~40% of the suite). The suite runs on every core (pytest-xdist, `-n auto --dist
+# loadfile` in pyproject.toml); starting the longest files first keeps one of them from being handed out last.
+LONGEST_FIRST = (
+    "test_plate_scene.py",
+    "test_complex_die_scene.py",
+    "test_necking_scene.py",
+    "test_ghost_dies.py",
+    "test_ghost_mesh_dies.py",
+    "test_conservation.py",
+    "test_taylor_scene.py",
+)
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """Run the longest test files first (a stable sort: every other file keeps its order after them)."""
+    rank = {name: i for i, name in enumerate(LONGEST_FIRST)}
+    items.sort(key=lambda item: rank.get(item.path.name, len(LONGEST_FIRST)))
+
+
 def lattice_index(positions: np.ndarray, dx: float) -> np.ndarray:
     """Integer lattice indices (N, 3) of positions on a lattice of spacing dx."""
     return np.rint((positions - positions.min(axis=0)) / dx).astype(int)
