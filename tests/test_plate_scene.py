@@ -12,8 +12,8 @@ import plate_forging  # noqa: E402
 
 def test_coarse_plate_forging_full_stroke(tmp_path):
     """Ghost dies (full kernel support at the faces), mu = 0.1, dx = 6.4 mm (5 layers), time scale 70: 269 s on one
-    core of an AMD EPYC (session 27; time scale 50: 457 s there, beside another run). Measured there: KE/IE at most 2.6% after 1 mm at
-    time scale 70 (1.3% at 50, 6.4% at 100), the force at 20 mm 61.98 MN (61.87 at 50: +0.2%)."""
+    core of an AMD EPYC (session 27; time scale 50: 457 s there, beside another run). Measured there: KE/IE at most
+    2.6% after 1 mm at time scale 70 (1.3% at 50, 6.4% at 100), the force at 20 mm 61.98 MN (61.87 at 50: +0.2%)."""
     dx = 6.4e-3
     args = plate_forging.parser().parse_args(
         ["--dx", str(dx), "--time-scale", "70", "--ghost-dies", "--out", str(tmp_path), "--frames", "2", "--quiet"]
