@@ -191,6 +191,9 @@ COMPARED = ("time", "end_displacement", "neck_radius", "force", "plastic_work", 
 
 
 def compare(args: argparse.Namespace) -> None:
+    """Histories ``args.pairs`` (A B [C D ...]) of one run from two devices or code versions, pair by pair, at the
+    steps both hold: per column of :data:`COMPARED` the largest difference relative to the column's largest
+    magnitude in A (dimensionless), written to ``args.out/necking_devices.csv``; bad input refused before any work."""
     if not args.pairs or len(args.pairs) % 2:
         raise SystemExit(f"compare: --pairs takes histories two by two (A B [C D ...]); got {len(args.pairs or [])}")
     missing = [str(p) for p in args.pairs if not p.is_file()]
