@@ -1,4 +1,4 @@
-"""Complex-die (hub) forging resolution study (docs/COMPLEX_DIE.md): run the scene at several dx, then tabulate.
+"""Complex-die (hub) forging resolution study (docs/VALIDATION.md §5): run the scene at several dx, then tabulate.
 
     python validation/complex_die_study.py run --device cuda:0 --dx 1e-3 5e-4 --out results/complex_die
     python validation/complex_die_study.py table --out results/complex_die     # CSV + plot from the runs

@@ -1,4 +1,4 @@
-"""Long-run checks of issue 8 that need a GPU: soak, determinism across fresh processes, memory limit.
+"""Long-run checks that need a GPU: soak, determinism across fresh processes, memory limit.
 
     python validation/gpu_checks.py soak --device cuda:0 --steps 100000 --out results/soak
     python validation/gpu_checks.py determinism --device cuda:0
@@ -15,13 +15,13 @@ is bitwise identical.
 
 graph: the elasto-plastic block of the benchmark (--particles, default 32 768, random velocity) stepped 50 times
 with the step replayed from a captured graph and with every kernel launched from Python; prints the largest relative
-difference of each state array and whether the two are bitwise identical (issue 7: 1e-12 relative).
+difference of each state array and whether the two are bitwise identical (expected: within 1e-12 relative).
 
-optimised: issue 7's identity check with every lever on. A shuffled elasto-plastic block (--particles, default
+optimised: the identity check with every performance option on. A shuffled elasto-plastic block (--particles, default
 32 768, random velocity of 20 m/s so that it yields) stepped 60 times plainly (no graph, no skin, the particles kept
 in their order) and optimised (graph replay, Verlet skin 0.3 dx, Z-order re-sort every 20 steps, --lanes threads
 per particle in the neighbour passes); prints the largest
-difference of each output field (body order) relative to the field's largest magnitude (issue 7: 1e-12 on the
+difference of each output field (body order) relative to the field's largest magnitude (expected: within 1e-12 on the
 state's fields; the displacement is printed beside them).
 
 memory: asks for a block larger than the free device memory and prints the refusal (which must

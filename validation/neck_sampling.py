@@ -1,4 +1,4 @@
-"""How well can particle layers measure a neck? (issue 3, docs/VALIDATION.md §3)
+"""How well can particle layers measure a neck? (docs/VALIDATION.md §3.5)
 
 The FE reference reports the radius of the section *on* the mid-plane. A particle model knows the
 volume of each particle layer, and a layer of reference thickness dZ covers, once the bar has

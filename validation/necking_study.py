@@ -1,4 +1,4 @@
-"""Necking-bar resolution study (VALIDATION.md §A): run the scene at several dx, then tabulate.
+"""Necking-bar resolution study (docs/VALIDATION.md §3): run the scene at several dx, then tabulate.
 
     python validation/necking_study.py run --device cuda:0 --radius-counts 8 12 16 --out results/necking
     python validation/necking_study.py table --out results/necking     # CSV + plot from the runs
@@ -7,7 +7,7 @@ Writes OUT/necking_study.csv (one row per resolution: r/r0 at u = 2, 4, 5, 6, 7 
 and where it occurs, with the FE reference in the first row; where the history has them, the upwind
 dissipation over the plastic work put in between 4-5, 5-6 and 6-7 mm; the force's error against FE at 6, 6.5 and 7 mm),
 OUT/necking_study.png, and
-OUT/necking_acceptance.csv: issue 3's acceptance for every family of three or more runs to 7 mm (the same time
+OUT/necking_acceptance.csv: the acceptance criteria for every family of three or more runs to 7 mm (the same time
 scale and mid-plane grading at several particle counts across r0; and the same time scale and count at several
 gradings): the finest member's error at 7 mm (within 3%?) and over the curve (within 5%?), and whether its two
 finest members are closer at 7 mm than its two coarsest.
@@ -63,9 +63,10 @@ def row_of(label: str, u_mm: np.ndarray, r_ratio: np.ndarray, force_kn: np.ndarr
 
 
 def family_checks(rows: list[dict]) -> list[dict]:
-    """Issue 3's acceptance for each family in ``rows`` (rows of :func:`table` with r/r0 at 7 mm): runs of one time
-    scale and grading ordered by particles across r0 ("across"), and runs of one time scale and particle count
-    ordered by layers per r0 at the mid-plane ("layers"); families of fewer than three members are skipped."""
+    """The acceptance criteria (7 mm within 3% of FE, the curve within 5%, the two finest closer than the two
+    coarsest) for each family in ``rows`` (rows of :func:`table` with r/r0 at 7 mm): runs of one time scale and
+    grading ordered by particles across r0 ("across"), and runs of one time scale and particle count ordered by
+    layers per r0 at the mid-plane ("layers"); families of fewer than three members are skipped."""
     done = [r for r in rows if "particles_across_radius" in r and np.isfinite(r.get("r_over_r0_at_7mm", np.nan))]
     fe = next(r for r in rows if r["case"] == "FE reference")["r_over_r0_at_7mm"]
     groups: dict[tuple, list[dict]] = {}
@@ -126,7 +127,7 @@ def table(args: argparse.Namespace) -> None:
             s = json.loads(summary.read_text())
             extra.update({"particles": s.get("particles"), "wall_s": round(run_wall_s(s), 1),
                           "device": s.get("device"), "status": s.get("status")})  # fmt: skip
-        if "neck_radius_stretch" in h:  # the section on the mid-plane from the axial stretch (scene since session 5)
+        if "neck_radius_stretch" in h:  # the section on the mid-plane from the axial stretch
             rs = h["neck_radius_stretch"] / necking_bar.R0
             for U in (6.0, 7.0):
                 if u[-1] >= U - 1e-9:

@@ -1,6 +1,6 @@
-"""Plate forging study (issue 4, docs/VALIDATION.md §4): tabulate and plot runs of scenes/plate_forging.py.
+"""Plate forging study (docs/VALIDATION.md §4): tabulate and plot runs of scenes/plate_forging.py.
 
-    python validation/plate_study.py RUN_DIR [RUN_DIR ...] --out docs/plate_study
+    python validation/plate_study.py RUN_DIR [RUN_DIR ...] --out docs/plate/plate_study
 
 Each RUN_DIR holds a run's ``history.csv`` and ``summary.json`` (any device, resolution, friction, time
 scale). Writes OUT.csv, one row per run: dx [mm], mu, friction factor, time scale, device, reached stroke
@@ -111,7 +111,7 @@ def plot(runs: list[tuple[dict[str, object], dict[str, np.ndarray]]], ref: dict[
         for r, h in runs:
             if r["reference"] == law:
                 lab = f"dx {r['dx_mm']:g} mm, ts {r['time_scale']:g} ({r['device']})"
-                if str(r["run"]).endswith("_before_cap"):  # a run of session 4 before the friction cap at k
+                if str(r["run"]).endswith("_before_cap"):  # a run without the friction cap at k
                     lab += ", no cap at k"
                 ax.plot(1e3 * h["stroke"], 1e-6 * h["die_force"], lw=1.2, label=lab)
         top = max(1e-6 * h["die_force"].max() for r, h in runs if r["reference"] == law)

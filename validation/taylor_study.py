@@ -1,4 +1,4 @@
-"""Taylor bar resolution study (issue 9, docs/TAYLOR.md): run the scene at several dx, then tabulate.
+"""Taylor bar resolution study (docs/VALIDATION.md §6): run the scene at several dx, then tabulate.
 
     python validation/taylor_study.py run --device cuda:0 --radius-counts 4 8 16 --out results/taylor
     python validation/taylor_study.py table --out results/taylor     # CSV + plot from the runs

@@ -9,8 +9,8 @@ friction mu on both, squeezed by 20% of its thickness. The same dies are given t
 - ghost mesh dies (``MeshDie(ghosts=True)``, boxes whose faces are the same planes): each particle carries a tangent
   plane on each die within a support (in this gap, thinner than two supports of 2.6 dx, a particle may be near both).
 A single flat mesh die reproduces the flat ghost die to round-off (tests/test_ghost_mesh_dies.py), so the two agree to
-round-off where the tangent planes cover both dies; before session 10 a particle had the plane of its nearest die only
-and the mesh dies read up to 15% less force here (docs/VALIDATION.md §5).
+round-off where the tangent planes cover both dies; with the plane of the nearest die only
+the mesh dies read up to 15% less force here (docs/VALIDATION.md §5).
 
     python validation/thin_gap_ghosts.py --layers 2 3 4 6 --out results/thin_gap
 
