@@ -1,4 +1,8 @@
-"""The ``warp-sph`` command: ``info``, ``run SCENE.py [options]``, ``render OUT --field F --time T``."""
+"""The ``warp-sph`` command: ``info``, ``run SCENE.py [options]``, ``render OUT --field F --time T``, ``--version``.
+
+Warp's and VTK's start-up lines (banner, module loads, CUDA driver warning, "bad X server connection") are kept
+quiet unless ``--verbose`` is given (to ``render``, or to the scene after ``run SCENE.py``).
+"""
 
 from __future__ import annotations
 
@@ -7,13 +11,29 @@ import runpy
 import sys
 from pathlib import Path
 
+from warp_sph.console import ArgumentParser
 
-def _info() -> int:
+
+class _Version(argparse.Action):
+    """``--version``: print the version of the warp_sph package that runs (imported only when asked) and exit."""
+
+    def __init__(self, option_strings: list[str], dest: str = argparse.SUPPRESS, **kwargs) -> None:
+        super().__init__(option_strings, dest, nargs=0, default=argparse.SUPPRESS, **kwargs)
+
+    def __call__(self, parser, namespace, values, option_string=None) -> None:
+        import warp_sph
+
+        print(f"{parser.prog} {warp_sph.__version__}")
+        parser.exit()
+
+
+def _info(verbose: bool = False) -> int:
     import numpy
     import warp as wp
 
-    wp.config.quiet = True
-    wp.init()
+    from warp_sph.console import init_warp
+
+    init_warp(verbose)
     import warp_sph
 
     print(f"warp-sph {warp_sph.__version__}")
@@ -39,11 +59,14 @@ def _run(script: str, rest: list[str]) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``warp-sph`` command."""
-    p = argparse.ArgumentParser(prog="warp-sph", description="Updated Lagrangian upwind SPH for metal forming.")
+    p = ArgumentParser(prog="warp-sph", description="Updated Lagrangian upwind SPH for metal forming.")
+    p.add_argument("--version", action=_Version, help="print the version of warp-sph and exit")
     sub = p.add_subparsers(dest="command", required=True)
-    sub.add_parser("info", help="Warp version and the devices found")
+    info = sub.add_parser("info", help="Warp version and the devices found")
+    info.add_argument("--verbose", action="store_true", help="let Warp print its start-up lines")
     r = sub.add_parser("run", help="run a scene script; options after it go to the scene (see SCENE.py --help)")
     r.add_argument("script", help="path of a scene script, e.g. scenes/necking_bar.py")
+    r.add_argument("scene_args", nargs=argparse.REMAINDER, help="the scene's options (--verbose among them)")
     rd = sub.add_parser("render", help="offscreen PNG snapshot of a run's frame")
     rd.add_argument("run_dir", help="the --out folder of a scene run")
     rd.add_argument("--field", default="peeq", help="pressure, von_mises, peeq, J, displacement, velocity, neighbours")
@@ -53,26 +76,34 @@ def main(argv: list[str] | None = None) -> int:
                     help="draw only the particle layer next to the plane normal to this axis (the inside)")  # fmt: skip
     rd.add_argument("--view", default="iso", choices=["iso", "xy", "xz", "yz"], help="camera direction")
     rd.add_argument("--cmap", default="viridis", help="matplotlib colour map, e.g. viridis, coolwarm, turbo")
-    rd.add_argument("--window", type=int, nargs=2, default=(900, 700), metavar=("W", "H"), help="image size [px]")
+    rd.add_argument("--clim", type=float, nargs=2, default=None, metavar=("LO", "HI"),
+                    help="colour range in the field's unit as labelled (MPa, mm, ...); default: the 1st to 99th "
+                    "percentile of the particles drawn (one outlier does not stretch it)")  # fmt: skip
+    rd.add_argument("--window", type=int, nargs=2, default=None, metavar=("W", "H"),
+                    help="image size [px] (default: 800 px high, as wide as the body in the view needs)")  # fmt: skip
     rd.add_argument("--no-dies", action="store_true", help="do not draw the dies")
     rd.add_argument("--png", default=None, help="output PNG path")
+    rd.add_argument("--verbose", action="store_true", help="let VTK print its warnings and log lines")
     args, rest = p.parse_known_args(argv)
     if args.command == "info":
-        return _info()
+        return _info(args.verbose)
     if args.command == "render":
         from warp_sph.errors import InputError
         from warp_sph.render import render
 
+        if rest:
+            p.error(f"unrecognized arguments: {' '.join(rest)}")
         try:
             out = render(args.run_dir, args.field, args.time, args.png, args.mirror, cmap=args.cmap,
-                         window=tuple(args.window), view=args.view, dies=not args.no_dies,
-                         section=args.section)  # fmt: skip
+                         window=tuple(args.window) if args.window else None, view=args.view, dies=not args.no_dies,
+                         section=args.section, clim=tuple(args.clim) if args.clim else None,
+                         verbose=args.verbose)  # fmt: skip
         except InputError as exc:
             sys.stderr.write(f"error: {exc}\n")
             return 2
         print(out)
         return 0
-    return _run(args.script, rest)
+    return _run(args.script, [*args.scene_args, *rest])
 
 
 if __name__ == "__main__":

@@ -32,13 +32,95 @@ def prepare_output_dir(path: str | Path) -> Path:
     return out
 
 
+def check_output_dir(path: str | Path) -> Path:
+    """Raise InputError unless the output folder can be created and written; leave nothing behind.
+
+    The folders that did not exist are made for the test and removed again, so that a run refused later
+    (bad input found after this check) leaves no empty output folder.
+    """
+    out = Path(path)
+    missing = []
+    p = out
+    while not p.exists() and p != p.parent:
+        missing.append(p)
+        p = p.parent
+    if p.exists() and not p.is_dir():
+        raise InputError(f"output folder '{out}': '{p}' is a file, not a folder: choose another --out.")
+    try:
+        prepare_output_dir(out)
+    finally:
+        for d in missing:  # deepest first
+            try:
+                d.rmdir()
+            except OSError:
+                pass
+    return out
+
+
+RUN_FILES = ("history.csv", "summary.json", "checkpoint.npz", "particles.pvd")
+"""The files that mark a folder as holding a run."""
+
+
+def earlier_run(path: str | Path) -> list[str]:
+    """The files of :data:`RUN_FILES` an output folder holds (empty: no earlier run there)."""
+    out = Path(path)
+    return [name for name in RUN_FILES if (out / name).is_file()]
+
+
+def describe_earlier_run(path: str | Path) -> str:
+    """A short description of the run in an output folder, e.g. ``history.csv (519 rows), summary.json
+    (status completed, t = 7e-03 s)``, for the message that refuses to overwrite it."""
+    out = Path(path)
+    parts = []
+    for name in earlier_run(out):
+        text = name
+        try:
+            if name == "history.csv":
+                with (out / name).open() as fh:
+                    text += f" ({max(sum(1 for _ in fh) - 1, 0)} rows)"
+            elif name == "summary.json":
+                info = json.loads((out / name).read_text())
+                text += f" (status {info.get('status')}, t = {float(info.get('time_s', float('nan'))):.4g} s)"
+        except (OSError, ValueError, TypeError):
+            pass
+        parts.append(text)
+    return ", ".join(parts)
+
+
+def remove_earlier_run(path: str | Path) -> None:
+    """Delete the outputs a run writes into a folder (:data:`RUN_FILES`, the PVD collections and their VTU
+    frames, the energy plot), so that a new run there does not mix with them; other files are kept."""
+    out = Path(path)
+    import re
+
+    for pvd in out.glob("*.pvd"):
+        for f in re.findall(r'file="([^"]+)"', pvd.read_text(errors="replace")):
+            frame = out / f
+            if frame.parent == out / "frames" and frame.suffix == ".vtu" and frame.is_file():
+                frame.unlink()
+        pvd.unlink()
+    for name in (*RUN_FILES, "energies.png"):
+        if (out / name).is_file():
+            (out / name).unlink()
+
+
+def file_mode() -> int:
+    """The mode a new file gets from the process's umask (0o666 & ~umask), e.g. 0o644 for umask 022."""
+    mask = os.umask(0)
+    os.umask(mask)
+    return 0o666 & ~mask
+
+
 def atomic_write_bytes(path: Path, data: bytes) -> None:
-    """Write data to path through a temporary file and a rename."""
+    """Write data to path through a temporary file and a rename; the file gets the user's normal mode
+    (:func:`file_mode`), not the temporary file's 0600."""
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
             fh.flush()
+            if hasattr(os, "fchmod"):  # (POSIX)
+                os.fchmod(fh.fileno(), file_mode())
             os.fsync(fh.fileno())
         os.replace(tmp, path)
     except BaseException:

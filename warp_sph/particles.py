@@ -461,17 +461,53 @@ def mesh_volume(points: np.ndarray, triangles: np.ndarray) -> float:
 
 
 def read_surface(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
-    """Points [m] and triangles of a surface file (STL, OBJ, PLY, ... via meshio)."""
+    """Points [m] and triangles of a surface file (STL, OBJ, PLY, ... via meshio).
+
+    Raises:
+        InputError: The file is missing, is not a surface file meshio can read (its format from the suffix), holds
+            no triangles, or has coordinates that are not finite numbers; the message names the file and what
+            is wrong.
+    """
+    import warnings
+
     import meshio
 
     path = Path(path)
     if not path.is_file():
         raise InputError(f"surface mesh '{path}' not found: give the path of an STL/OBJ/PLY file.")
-    mesh = meshio.read(path)
+    fmt = path.suffix.lstrip(".").upper() or "surface"
+    try:
+        with warnings.catch_warnings():  # (meshio's overflow warnings on a corrupt binary STL header)
+            warnings.simplefilter("ignore")
+            mesh = meshio.read(path)
+    except Exception as exc:  # meshio raises ReadError, ValueError, UnicodeDecodeError, struct.error, ...
+        what = (
+            "neither an ASCII STL nor a binary STL whose size matches its triangle count"
+            if fmt == "STL"
+            else "not a file of the format its suffix names"
+        )
+        reason = str(exc).strip() or type(exc).__name__
+        raise InputError(
+            f"surface mesh '{path}' cannot be read as {fmt}: it is {what} ({type(exc).__name__}: {reason[:160]}); "
+            "the file is damaged or of another format: export it again as an ASCII or binary STL (or OBJ/PLY)."
+        ) from exc
     tris = [c.data for c in mesh.cells if c.type == "triangle"]
     if not tris:
-        raise InputError(f"surface mesh '{path}' has no triangles.")
-    pts, tri = np.asarray(mesh.points, dtype=float)[:, :3], np.concatenate(tris).astype(np.int32)
+        kinds = ", ".join(sorted({c.type for c in mesh.cells})) or "no cells at all"
+        raise InputError(
+            f"surface mesh '{path}' has no triangles ({kinds}, {len(mesh.points)} points): give a closed triangle "
+            "surface (triangulate quads or polygons when exporting it)."
+        )
+    with np.errstate(invalid="ignore", over="ignore"):  # (a damaged file's NaN; refused next)
+        pts = np.asarray(mesh.points, dtype=float)[:, :3]
+    if not np.all(np.isfinite(pts)):
+        raise InputError(
+            f"surface mesh '{path}' has {int(np.sum(~np.isfinite(pts).all(axis=1)))} points with coordinates that are "
+            "not finite numbers (NaN or inf): the file is damaged; export it again."
+        )
+    tri = np.concatenate(tris).astype(np.int32)
+    if tri.size and (tri.min() < 0 or tri.max() >= len(pts)):
+        raise InputError(f"surface mesh '{path}' has triangles that refer to points it does not hold: it is damaged.")
     # merge duplicate vertices (STL stores each triangle's corners separately)
     uniq, inv = np.unique(np.round(pts, 12), axis=0, return_inverse=True)
     return uniq, inv.reshape(-1)[tri].astype(np.int32)

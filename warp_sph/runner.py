@@ -15,15 +15,26 @@ from typing import Any
 
 import numpy as np
 
+from warp_sph.console import ArgumentParser, init_warp
 from warp_sph.errors import InputError, SimulationError
-from warp_sph.io import FrameWriter, HistoryWriter, prepare_output_dir, write_json
+from warp_sph.io import (
+    FrameWriter,
+    HistoryWriter,
+    check_output_dir,
+    describe_earlier_run,
+    earlier_run,
+    prepare_output_dir,
+    remove_earlier_run,
+    write_json,
+)
 from warp_sph.stepper import Simulation
 
 
 def common_parser(description: str, dx: float, end_time: float, history_every: int = 10) -> argparse.ArgumentParser:
     """Parser with the options every scene shares (--device --dx --out --end-time --time-scale ...); ``dx`` [m],
-    ``end_time`` [s] and ``history_every`` [steps] are the scene's defaults."""
-    p = argparse.ArgumentParser(description=description, formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    ``end_time`` [s] and ``history_every`` [steps] are the scene's defaults. Negative numbers (``--dx -1e-3``)
+    are read as values, so that they reach the options' own checks (:func:`check_common`)."""
+    p = ArgumentParser(description=description, formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     p.add_argument("--device", default="cpu", help="Warp device: cpu or cuda:0")
     p.add_argument("--dx", type=float, default=dx, help="particle spacing [m]")
     p.add_argument("--out", type=Path, default=Path("results"), help="output folder")
@@ -89,14 +100,24 @@ def common_parser(description: str, dx: float, end_time: float, history_every: i
         "--checkpoint-minutes", type=float, default=10.0, help="wall-clock minutes between checkpoints (atomic)"
     )
     p.add_argument("--checkpoint-steps", type=int, default=None, help="also checkpoint every this many steps (atomic)")
+    p.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="replace an earlier run in --out (its history, summary, checkpoint and frames are deleted first); "
+        "without it a run into a folder that holds one is refused",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress line")
+    p.add_argument(
+        "--verbose", action="store_true", help="let Warp print its banner, module loads and CUDA driver warning"
+    )
     return p
 
 
 # options that change how a run is done or written, not its solution: a resumed run may differ in them
 NOT_PHYSICS = frozenset(
     {"device", "out", "resume", "quiet", "frames", "frame_every", "checkpoint_minutes", "checkpoint_steps",
-     "history_every", "neighbour_lanes", "reorder_every", "end_time", "no_snapshots", "post", "parting_radius"}
+     "history_every", "neighbour_lanes", "reorder_every", "end_time", "no_snapshots", "post", "parting_radius",
+     "overwrite", "verbose"}
 )  # fmt: skip
 
 
@@ -145,11 +166,18 @@ def run_options(args: argparse.Namespace) -> dict[str, Any]:
         "resume": args.resume,
         "checkpoint_minutes": args.checkpoint_minutes,
         "checkpoint_every": args.checkpoint_steps,
+        "overwrite": getattr(args, "overwrite", False),
     }
 
 
 def check_common(args: argparse.Namespace) -> None:
-    """Validate the common options before any work."""
+    """Validate the common options before any work, and start Warp (quietly unless ``--verbose``).
+
+    Nothing is written: the output folder is checked for being writable and for holding an earlier run
+    (refused unless ``--overwrite`` or ``--resume``), and created only when the run starts (:func:`run_scene`),
+    so that a run refused for its input leaves no folder behind.
+    """
+    init_warp(getattr(args, "verbose", False))
     if not (args.dx > 0 and math.isfinite(args.dx)):
         raise InputError(f"--dx {args.dx} must be a positive length in metres.")
     if not (args.time_scale > 0 and math.isfinite(args.time_scale)):
@@ -170,29 +198,60 @@ def check_common(args: argparse.Namespace) -> None:
         raise InputError(f"--resume: no checkpoint.npz in '{args.out}': give the --out folder of an earlier run.")
     if args.resume:
         check_resume_options(args, args.out / "checkpoint.npz")
+    if not args.resume and not getattr(args, "post", False):  # (--post of a scene reads the run in --out)
+        check_fresh_output(args.out, getattr(args, "overwrite", False))
     from warp_sph.stepper import resolve_device
 
     resolve_device(args.device)  # before any work: the device exists
-    prepare_output_dir(args.out)  # and the output folder is writable
+    check_output_dir(args.out)  # and the output folder can be written (created later, when the run starts)
+
+
+def check_fresh_output(out: Path, overwrite: bool = False) -> None:
+    """InputError if ``out`` holds an earlier run (:func:`warp_sph.io.earlier_run`) and ``overwrite`` is off."""
+    if not overwrite and earlier_run(out):
+        raise InputError(
+            f"'{out}' holds an earlier run ({describe_earlier_run(out)}): give another --out, --resume to continue "
+            "that run, or --overwrite to replace it."
+        )
 
 
 class Progress:
-    """A one-line progress report on stderr: step, time, particle-steps/s, ETA."""
+    """A one-line progress report on stderr: step, time, particle-steps/s, ETA.
 
-    def __init__(self, n: int, end_time: float, quiet: bool = False) -> None:
+    Args:
+        n: Particle count.
+        end_time: Process time the run ends at [s].
+        quiet: Print nothing.
+        start_step: The step this leg of the run starts at (a resumed run: its checkpoint's).
+        start_time: The process time this leg starts at [s].
+    """
+
+    def __init__(
+        self, n: int, end_time: float, quiet: bool = False, start_step: int = 0, start_time: float = 0.0
+    ) -> None:
         self.n, self.end_time, self.quiet = n, end_time, quiet
+        self.start_step, self.start_time = start_step, start_time
         self.t0 = time.perf_counter()
         self.last = 0.0
 
+    def rate_and_eta(self, step: int, t: float, wall: float) -> tuple[float, float]:
+        """Particle-steps per second of wall time and the wall time left [s], at ``step`` and process time ``t``
+        [s] after ``wall`` seconds of this leg: both from the steps and process time of this leg only (a resumed
+        run's earlier steps took none of its wall time). The ETA is NaN before this leg has advanced."""
+        rate = self.n * (step - self.start_step) / max(wall, 1e-9)
+        span = self.end_time - self.start_time
+        done = min(1.0, (t - self.start_time) / span) if span > 0 else 1.0
+        eta = wall * (1 - done) / done if done > 0 else float("nan")
+        return rate, eta
+
     def update(self, sim: Simulation, force: bool = False) -> None:
+        """Rewrite the line (at most every 2 s unless ``force``)."""
         now = time.perf_counter()
         if self.quiet or (now - self.last < 2.0 and not force):
             return
         self.last = now
-        wall = now - self.t0
-        rate = sim.n * sim.step_count / max(wall, 1e-9)
+        rate, eta = self.rate_and_eta(sim.step_count, sim.t, now - self.t0)
         frac = min(1.0, sim.t / self.end_time)
-        eta = wall * (1 - frac) / frac if frac > 0 else float("nan")
         sys.stderr.write(
             f"\rstep {sim.step_count:8d}  t = {sim.t:.4e} s ({100 * frac:5.1f}%)  "
             f"{rate:.3g} particle-steps/s  ETA {eta:7.0f} s "
@@ -218,6 +277,7 @@ def run_scene(
     good_state_every: int = 200,
     frame_every: float | None = None,
     options: dict[str, Any] | None = None,
+    overwrite: bool = False,
 ) -> dict[str, np.ndarray]:
     """Run to ``end_time`` [s] writing ``history.csv`` (every ``history_every`` steps), frames
     (particles.pvd, and die_NAME.pvd with each die's surface),
@@ -230,8 +290,19 @@ def run_scene(
     (e.g. with a smaller CFL number). ``summary.json`` gives the wall time [s] of this leg (``wall_s``) and of
     all legs (``wall_total_s``: each resumed leg counted from the checkpoint it started at, so the time an
     uninterrupted run would have taken, plus the restarts). ``options`` (the scene's solution-deciding options,
-    :func:`physics_options`) go into the checkpoints, for ``--resume`` to check. Returns the history columns (from the
-    start of the run)."""
+    :func:`physics_options`) go into the checkpoints, for ``--resume`` to check.
+
+    A folder that holds an earlier run (:func:`warp_sph.io.earlier_run`) is refused with an InputError, nothing
+    touched, unless ``resume`` (continue it) or ``overwrite`` (its outputs are deleted first); the folder is
+    created here, when the run starts. Ctrl-C (SIGINT) and SIGTERM in the step loop end the run after the step
+    in progress, as a time limit does: a checkpoint of that whole step, the history, a last frame and
+    summary.json (status "interrupted"), then :class:`Terminated`; a second Ctrl-C stops at once (the last
+    periodic checkpoint is kept). The handlers are installed for the step loop when this runs in the main
+    thread, and the previous ones restored after it. Returns the history columns (from the start of the run)."""
+    if not resume:
+        check_fresh_output(out, overwrite)
+        if overwrite:
+            remove_earlier_run(out)
     out = prepare_output_dir(out)
     sim.run_options = options
     ckpt = out / "checkpoint.npz"
@@ -261,7 +332,7 @@ def run_scene(
         frame_times = [end_time * k / frames for k in range(frames + 1)] if frames > 0 else []
     next_frame = len(fw.entries) if fw is not None else 0
     last_ckpt = time.perf_counter()
-    progress = Progress(sim.n, end_time, quiet)
+    progress = Progress(sim.n, end_time, quiet, sim.step_count, sim.t)
     rows: list[dict[str, float]] = []
     if resume and hist.kept:
         from warp_sph.io import read_history
@@ -302,16 +373,17 @@ def run_scene(
     status = "completed"
     message = ""
     whole_step = True  # False while an exception may have left a step half done
-    _STOP.armed, _STOP.signum = True, None  # SIGTERM from now on ends the run after the current step
+    _STOP.armed, _STOP.signum = True, None  # SIGINT, SIGTERM from now on end the run after the current step
+    handlers = _catch_stop_signals()
     try:
         while sim.t < end_time * (1 - 1e-12):
-            if _STOP.signum is not None:  # asked to stop (SIGTERM): a checkpoint of this whole step, then out
+            if _STOP.signum is not None:  # asked to stop (Ctrl-C, SIGTERM): a checkpoint of this whole step, then out
                 sim.check_health()
                 stamp()
                 sim.checkpoint(ckpt)
                 status = "interrupted"
                 message = (
-                    f"stopped by signal {_STOP.signum} at step {sim.step_count} (t = {sim.t:.6e} s); "
+                    f"stopped by {_signal_name(_STOP.signum)} at step {sim.step_count} (t = {sim.t:.6e} s); "
                     f"checkpoint written, continue with --resume"
                 )
                 break
@@ -338,11 +410,12 @@ def run_scene(
         status, message = "unstable", str(exc)
         sim.checkpoint(ckpt, good)
         message += f" The last good state (step {good['meta']['step_count']}) is in {ckpt}."
-    except BaseException as exc:  # interrupted (Ctrl-C): keep the last periodic checkpoint, write no new one
+    except BaseException as exc:  # a second Ctrl-C, or an error: keep the last periodic checkpoint, write no new one
         status, message, whole_step = "interrupted", repr(exc), False
         raise
     finally:
         _STOP.armed = False
+        _restore_signals(handlers)
         # an exception may land inside a step (stage arrays half updated): record only whole steps
         if whole_step and (not rows or rows[-1].get("step") != sim.step_count):
             record(sim)
@@ -477,12 +550,14 @@ def smoothstep_ramp(v_max: float, ramp_time: float) -> tuple[Callable[[float], f
 
 
 class Terminated(Exception):
-    """The process was asked to stop (SIGTERM, e.g. a batch system's time limit)."""
+    """The run was asked to stop (Ctrl-C, or SIGTERM from e.g. a batch system's time limit)."""
 
 
 class _StopRequest:
-    """SIGTERM's flag: inside :func:`run_scene`'s step loop (``armed``) the signal only sets ``signum`` and
-    the loop stops after the step it is in, with a checkpoint of that step; outside it, it raises."""
+    """The stop signals' flag: inside :func:`run_scene`'s step loop (``armed``) SIGINT or SIGTERM only sets
+    ``signum`` and the loop stops after the step it is in, with a checkpoint of that step; outside it SIGTERM
+    raises :class:`Terminated` and SIGINT ``KeyboardInterrupt``; a second SIGINT in the loop raises
+    ``KeyboardInterrupt`` at once."""
 
     armed = False
     signum: int | None = None
@@ -491,20 +566,61 @@ class _StopRequest:
 _STOP = _StopRequest()
 
 
+def _signal_name(signum: int) -> str:
+    import signal
+
+    if signum == signal.SIGINT:
+        return "Ctrl-C (SIGINT)"
+    try:
+        return signal.Signals(signum).name
+    except ValueError:  # pragma: no cover
+        return f"signal {signum}"
+
+
 def _terminate(signum: int, frame: object) -> None:
+    import signal
+
     if _STOP.armed:
+        if _STOP.signum is not None and signum == signal.SIGINT:  # Ctrl-C twice: stop now
+            raise KeyboardInterrupt
+        if _STOP.signum is None and signum == signal.SIGINT:
+            sys.stderr.write("\nCtrl-C: stopping after this step with a checkpoint (Ctrl-C again: stop at once)\n")
+            sys.stderr.flush()
         _STOP.signum = signum
         return
-    raise Terminated(f"stopped by signal {signum}")
+    if signum == signal.SIGINT:
+        raise KeyboardInterrupt
+    raise Terminated(f"stopped by {_signal_name(signum)}")
+
+
+def _catch_stop_signals() -> dict[int, Any]:
+    """Route SIGINT and SIGTERM to :func:`_terminate` (main thread only: elsewhere signals cannot be caught);
+    returns the previous handlers."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        return {}
+    previous = {}
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        previous[sig] = signal.signal(sig, _terminate)
+    return previous
+
+
+def _restore_signals(previous: dict[int, Any]) -> None:
+    import signal
+
+    for sig, handler in previous.items():
+        signal.signal(sig, handler if handler is not None else signal.SIG_DFL)
 
 
 def scene_main(main: Callable[[list[str] | None], int], argv: list[str] | None = None) -> int:
     """Run a scene's main, turning input errors into a message and exit code 2 (no traceback).
 
-    SIGTERM (a time limit, ``timeout``, a batch scheduler) ends a running simulation after the step it
-    is in: a checkpoint of that step, the history, a last frame and summary.json (status
+    Ctrl-C (SIGINT) and SIGTERM (a time limit, ``timeout``, a batch scheduler) end a running simulation after
+    the step it is in: a checkpoint of that step, the history, a last frame and summary.json (status
     "interrupted") are written, so ``--resume`` loses nothing; before the step loop (setup, kernel
-    compilation) it stops at once. Ctrl-C keeps the last periodic checkpoint. Exit code 130.
+    compilation) they stop at once, and so does a second Ctrl-C. Exit code 130.
     """
     import signal
 
@@ -517,8 +633,14 @@ def scene_main(main: Callable[[list[str] | None], int], argv: list[str] | None =
     except SimulationError as exc:
         sys.stderr.write(f"\nstopped: {exc}\n")
         return 3
-    except (Terminated, KeyboardInterrupt) as exc:
-        sys.stderr.write(f"\ninterrupted: {exc!r}; outputs so far kept, continue with --resume\n")
+    except Terminated as exc:
+        sys.stderr.write(f"\ninterrupted: {exc}\n")
+        return 130
+    except KeyboardInterrupt:
+        sys.stderr.write(
+            "\ninterrupted at once (Ctrl-C outside a step or twice): the outputs so far are kept; --resume "
+            "continues from the last periodic checkpoint if one was written\n"
+        )
         return 130
     finally:
         signal.signal(signal.SIGTERM, previous)
