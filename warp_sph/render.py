@@ -227,7 +227,7 @@ def render(
     plotter = pv.Plotter(off_screen=True, window_size=[w, h])
     plotter.set_background("white")
     size = max(2, int(round(2 * radius * cam["pixels_per_m"])))
-    bar = {"title": v.title, "color": "black", "vertical": True, "position_x": 1 - (BAR_STRIP - 30) / w,
+    bar = {"title": v.title, "color": "black", "vertical": True, "position_x": 1 - (BAR_STRIP - 60) / w,
            "position_y": 0.1, "width": 30 / w, "height": 0.75, "fmt": "%.3g", "title_font_size": 14,
            "label_font_size": 12}  # fmt: skip
     lo, hi = v.clim
@@ -240,7 +240,8 @@ def render(
                 _, spath = min(surfaces, key=lambda f: abs(f[0] - v.time))
                 plotter.add_mesh(pv.read(str(spath)), color="lightgray", opacity=0.3, show_edges=False)
     label = f"t = {v.time:.4g} s" + ("   colours: 1st-99th percentile" if v.robust else "")
-    plotter.add_text(label, position=(10, h - LABEL_STRIP + 10), color="black", font_size=11)
+    font = max(6, min(11, int((w - 20) / (0.95 * len(label)))))  # a character is about 0.9 font sizes wide [px]
+    plotter.add_text(label, position=(10, h - LABEL_STRIP + 10), color="black", font_size=font)
     plotter.camera_position = [cam["position"], cam["focal_point"], cam["up"]]
     plotter.camera.parallel_projection = True
     plotter.camera.parallel_scale = cam["parallel_scale"]
