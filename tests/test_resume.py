@@ -1,6 +1,7 @@
 """A resumed run gives the same history as an uninterrupted one (bitwise, same device)."""
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -99,6 +100,117 @@ def test_sigterm_stops_after_the_step_with_a_checkpoint_of_it(tmp_path):
     a, b = read_history(full / "history.csv"), read_history(part / "history.csv")
     for c in COLS:
         np.testing.assert_array_equal(a[c], b[c], err_msg=c)
+
+
+def test_ctrl_c_stops_after_the_step_with_a_checkpoint_of_it(tmp_path):
+    """Ctrl-C (SIGINT, here sent by the process to itself in step 47, as the terminal sends it) is caught by
+    run_scene's own handler, in Python or under scene_main: the run ends after that step with its checkpoint,
+    history row, last frame and summary status "interrupted", and the resumed run is the uninterrupted one."""
+    import os
+    import signal
+
+    from warp_sph import runner
+
+    end = 6e-6
+    full = tmp_path / "full"
+    run_scene(make_sim(), full, end, row, COLS, frames=2, history_every=5, quiet=True)
+    part = tmp_path / "part"
+
+    def ctrl_c(s):
+        if s.step_count == 47:
+            os.kill(os.getpid(), signal.SIGINT)
+
+    before = signal.getsignal(signal.SIGINT)
+    with pytest.raises(runner.Terminated, match=r"stopped by Ctrl-C \(SIGINT\) at step 47"):
+        run_scene(make_sim(), part, end, row, COLS, frames=2, history_every=5, quiet=True, on_step=ctrl_c,
+                  checkpoint_minutes=60.0)  # fmt: skip
+    assert signal.getsignal(signal.SIGINT) is before, "the previous handler is back after the run"
+    summary = json.loads((part / "summary.json").read_text())
+    assert summary["status"] == "interrupted" and summary["steps"] == 47
+    with np.load(part / "checkpoint.npz") as d:
+        assert json.loads(str(d["meta"]))["step_count"] == 47
+    assert read_history(part / "history.csv")["step"][-1] == 47
+    frames = (part / "particles.pvd").read_text()
+    assert f'timestep="{summary["time_s"]:.9e}"' in frames, "a last frame of the step it stopped at"
+    run_scene(make_sim(), part, end, row, COLS, frames=2, history_every=5, quiet=True, resume=True)
+    a, b = read_history(full / "history.csv"), read_history(part / "history.csv")
+    for c in COLS:
+        np.testing.assert_array_equal(a[c], b[c], err_msg=c)
+
+
+def test_ctrl_c_twice_stops_at_once_keeping_the_last_periodic_checkpoint(tmp_path):
+    import os
+    import signal
+
+    def twice(s):
+        if s.step_count == 47:
+            os.kill(os.getpid(), signal.SIGINT)
+            os.kill(os.getpid(), signal.SIGINT)
+
+    with pytest.raises(KeyboardInterrupt):
+        run_scene(make_sim(), tmp_path, 6e-6, row, COLS, frames=0, history_every=5, quiet=True, on_step=twice,
+                  checkpoint_every=20)  # fmt: skip
+    assert json.loads((tmp_path / "summary.json").read_text())["status"] == "interrupted"
+    with np.load(tmp_path / "checkpoint.npz") as d:
+        assert json.loads(str(d["meta"]))["step_count"] == 40, "the periodic checkpoint of step 40"
+
+
+SCENE = str(Path(__file__).resolve().parents[1] / "scenes" / "necking_bar.py")
+
+
+def test_sigint_to_a_running_scene_then_resume_gives_the_uninterrupted_history(tmp_path):
+    """SIGINT (what Ctrl-C sends) from outside to a scene process in its step loop: exit 130 and the message to
+    resume, a checkpoint of the step it stopped after; resumed to a later time, the history is bitwise that of a
+    run to that time without interruption."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    base = [sys.executable, SCENE, "--dx", "1.6e-3", "--time-scale", "10", "--frames", "0", "--history-every", "5",
+            "--quiet", "--checkpoint-minutes", "60"]  # fmt: skip
+    part, full = tmp_path / "part", tmp_path / "full"
+    proc = subprocess.Popen([*base, "--out", str(part)], stderr=subprocess.PIPE, text=True)
+    hist = part / "history.csv"
+    deadline = time.monotonic() + 120
+    while not (hist.is_file() and len(hist.read_text().splitlines()) >= 5):  # header, step 0, 5, 10, 15: in the loop
+        assert proc.poll() is None and time.monotonic() < deadline, "the run ended before the signal"
+        time.sleep(0.02)
+    os.kill(proc.pid, signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    assert "stopped by Ctrl-C (SIGINT) at step" in err and "continue with --resume" in err and "Traceback" not in err
+    summary = json.loads((part / "summary.json").read_text())
+    stop = summary["steps"]
+    assert summary["status"] == "interrupted" and stop >= 15
+    with np.load(part / "checkpoint.npz") as d:
+        assert json.loads(str(d["meta"]))["step_count"] == stop
+    assert read_history(hist)["step"][-1] == stop
+    end = f"{1.5 * summary['time_s']:.6e}"  # some steps beyond the stop
+    r = subprocess.run([*base, "--out", str(part), "--end-time", end, "--resume"], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    r = subprocess.run([*base, "--out", str(full), "--end-time", end], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    a, b = read_history(full / "history.csv"), read_history(hist)
+    assert a["step"][-1] > stop
+    assert a.keys() == b.keys()
+    for c in a:
+        np.testing.assert_array_equal(a[c], b[c], err_msg=c)
+
+
+def test_progress_rate_counts_the_steps_of_this_leg_only():
+    """A leg resumed at step 500, t = 0.5 s of a run to 1 s: after 2 s of wall time at step 600, t = 0.75 s, it
+    has done 100 steps of 100 particles (5000 particle-steps/s, not 600 steps' worth) and half its stretch of
+    process time (ETA 2 s, not the 0.67 s the run's 75% would give)."""
+    from warp_sph.runner import Progress
+
+    leg = Progress(100, 1.0, start_step=500, start_time=0.5)
+    assert leg.rate_and_eta(600, 0.75, 2.0) == (5000.0, 2.0)
+    fresh = Progress(100, 1.0)
+    assert fresh.rate_and_eta(600, 0.75, 2.0) == (30000.0, 2.0 * 0.25 / 0.75)
+    rate, eta = leg.rate_and_eta(500, 0.5, 1.0)
+    assert rate == 0.0 and np.isnan(eta)
 
 
 def test_resume_from_another_scene_is_refused(tmp_path):
