@@ -1,5 +1,6 @@
 """Bad input: a message that names the problem and the fix, exit code 2, no traceback."""
 
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -31,6 +32,67 @@ def test_scene_refuses_bad_options(tmp_path, args, message):
     assert r.returncode == 2, r.stderr
     assert message in r.stderr, r.stderr
     assert "Traceback" not in r.stderr
+    assert not (tmp_path / "run").exists(), "a refused run leaves no output folder behind"
+
+
+def test_a_negative_number_reaches_the_options_own_message(tmp_path):
+    """--dx -1e-3 (argparse took "-1e-3" for an option: "expected one argument") is read as the value and refused
+    by the scene's check, through warp-sph run as through the script."""
+    for argv in ([sys.executable, SCENE], [sys.executable, "-m", "warp_sph.cli", "run", SCENE]):
+        r = subprocess.run([*argv, "--out", str(tmp_path / "run"), "--dx", "-1e-3"], capture_output=True, text=True,
+                           timeout=120)  # fmt: skip
+        assert r.returncode == 2 and "error: --dx -0.001 must be a positive length in metres." in r.stderr, r.stderr
+        assert not (tmp_path / "run").exists()
+
+
+def _numeric_options(parser):
+    """(option, type, nargs) of every option of an argparse parser that takes numbers."""
+    for action in parser._actions:
+        if action.option_strings and action.type in (int, float):
+            yield action.option_strings[-1], action.type, action.nargs
+
+
+def _scene_parsers():
+    """(name, parser) of every scene script with a parser of the common options."""
+    import importlib
+
+    scenes = Path(SCENE).parent
+    sys.path.insert(0, str(scenes))
+    try:
+        for path in sorted(scenes.glob("*.py")):
+            mod = importlib.import_module(path.stem)
+            if hasattr(mod, "parser") and hasattr(mod, "scene_main"):
+                yield path.stem, mod.parser()
+    finally:
+        sys.path.remove(str(scenes))
+
+
+def test_every_numeric_option_takes_a_negative_number():
+    """Each number option of the common options, of every scene and of the warp-sph command reads -1e-3 (or -3
+    for a count) as its value, so that the option's own check answers."""
+    import argparse
+
+    from warp_sph.cli import build_parser
+    from warp_sph.runner import common_parser
+
+    cli = build_parser()
+    sub = next(a for a in cli._actions if isinstance(a, argparse._SubParsersAction))
+    parsers = [("common", common_parser("d", 1e-3, 1.0), []), ("render", sub.choices["render"], ["run_dir"])]
+    parsers += [(name, p, []) for name, p in _scene_parsers()]
+    assert len(parsers) >= 4
+    seen = 0
+    for name, parser, head in parsers:
+        for option, kind, nargs in _numeric_options(parser):
+            text = "-1e-3" if kind is float else "-3"
+            values = [text] * (nargs if isinstance(nargs, int) else 1)
+            got = vars(parser.parse_args([*head, option, *values]))[option.lstrip("-").replace("-", "_")]
+            got = list(got) if isinstance(got, (list, tuple)) else [got]
+            assert got == [kind(text)] * len(values), (name, option)
+            seen += 1
+    assert seen >= 20
+    assert cli.parse_args(["render", "run_dir", "--clim", "-5e6", "-1e-3"]).clim == [-5e6, -1e-3]
+    for spelling in ("-1", "-.5", "-2.5E+06", "-inf"):
+        assert common_parser("d", 1e-3, 1.0).parse_args(["--dx", spelling]).dx == float(spelling)
 
 
 @pytest.mark.parametrize(
@@ -115,3 +177,96 @@ def test_resume_from_an_unreadable_checkpoint_is_refused(tmp_path):
     r = subprocess.run([sys.executable, SCENE, "--out", str(out), "--resume"], capture_output=True, text=True,
                        timeout=120)  # fmt: skip
     assert r.returncode == 2 and "is not a readable checkpoint" in r.stderr and "Traceback" not in r.stderr, r.stderr
+
+
+def test_a_damaged_stl_die_is_refused_with_its_name_and_no_output_folder(tmp_path):
+    """Random bytes as the top die: not a meshio traceback (exit 1) but a message naming the file, exit 2, and no
+    output folder made."""
+    bad = tmp_path / "top.stl"
+    bad.write_bytes(np.random.default_rng(0).bytes(4096))
+    scene = str(Path(SCENE).parent / "complex_die_forging.py")
+    out = tmp_path / "run"
+    r = subprocess.run([sys.executable, scene, "--top-die", str(bad), "--out", str(out), "--quiet"],
+                       capture_output=True, text=True, timeout=300)  # fmt: skip
+    assert r.returncode == 2, r.stderr
+    assert f"error: surface mesh '{bad}' cannot be read as STL: it is neither an ASCII STL nor a binary STL" in r.stderr
+    assert "Traceback" not in r.stderr and not out.exists(), r.stderr
+
+
+@pytest.mark.parametrize(
+    "content,message",
+    [
+        (b"solid die\n  facet normal 0 0 1\n    outer loop\n      vertex 0 0 zero\n", "cannot be read as STL"),
+        (b"", "has no triangles (no cells at all, 0 points)"),
+    ],
+)
+def test_read_surface_names_the_file_and_the_fault(tmp_path, content, message):
+    from warp_sph.particles import read_surface
+
+    path = tmp_path / "die.stl"
+    path.write_bytes(content)
+    with pytest.raises(ws.InputError, match=rf"surface mesh '{path}' {re.escape(message)}"):
+        read_surface(path)
+
+
+def test_read_surface_refuses_coordinates_that_are_not_numbers(tmp_path):
+    from warp_sph.particles import read_surface
+
+    binary = tmp_path / "nan.stl"  # a binary STL of one triangle with a NaN corner
+    tri = np.array([[0, 0, 1], [np.nan, 0, 0], [1, 0, 0], [0, 1, 0]], dtype="<f4")
+    binary.write_bytes(b"\0" * 80 + (1).to_bytes(4, "little") + tri.tobytes() + b"\0\0")
+    with pytest.raises(ws.InputError, match="1 points with coordinates that are not finite"):
+        read_surface(binary)
+
+
+def _fake_run(out, rows=519):
+    out.mkdir(parents=True)
+    (out / "history.csv").write_text("step,time\n" + "".join(f"{10 * k},{1e-7 * k}\n" for k in range(rows)))
+    (out / "summary.json").write_text('{"status": "completed", "time_s": 7e-3}')
+    return {p.name: p.read_bytes() for p in out.iterdir()}
+
+
+def test_a_run_into_a_folder_holding_a_run_is_refused_unless_overwrite(tmp_path):
+    """The earlier run (519 history rows) is neither overwritten nor touched: exit 2 with what it holds and the
+    three ways on; --overwrite replaces it."""
+    out = tmp_path / "run"
+    before = _fake_run(out)
+    base = [sys.executable, SCENE, "--out", str(out), "--dx", "1.6e-3", "--time-scale", "10", "--end-time", "1e-6",
+            "--frames", "1", "--quiet"]  # fmt: skip
+    r = subprocess.run(base, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 2, r.stderr
+    assert (
+        f"error: '{out}' holds an earlier run (history.csv (519 rows), summary.json (status completed, t = 0.007 s)): "
+        "give another --out, --resume to continue that run, or --overwrite to replace it." in r.stderr
+    ), r.stderr
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before, "nothing touched"
+    r = subprocess.run([*base, "--overwrite"], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    from warp_sph.io import read_history
+
+    steps = read_history(out / "history.csv")["step"]
+    assert steps[0] == 0 and len(steps) < 519
+
+
+def test_run_scene_refuses_a_folder_holding_a_run_and_overwrite_clears_it(tmp_path, copper):
+    """The same in Python (run_scene, what job files run through): InputError before any work, nothing touched;
+    overwrite=True deletes the earlier outputs first (no stale frames of the earlier run stay beside the new)."""
+    from warp_sph.runner import run_scene
+
+    def sim():
+        return ws.Simulation(ws.Scene(ws.box((0, 0, 0), (4e-3, 4e-3, 4e-3), 1e-3), copper, name="refuse"))
+
+    def row(s):
+        return {"step": s.step_count, "time": s.t}
+
+    run_scene(sim(), tmp_path, 2e-6, row, ["step", "time"], frames=4, quiet=True)
+    before = {p: p.read_bytes() for p in tmp_path.rglob("*") if p.is_file()}
+    assert len(list((tmp_path / "frames").glob("particles_*.vtu"))) == 5
+    with pytest.raises(ws.InputError, match="holds an earlier run"):
+        run_scene(sim(), tmp_path, 1e-6, row, ["step", "time"], frames=1, quiet=True)
+    assert {p: p.read_bytes() for p in tmp_path.rglob("*") if p.is_file()} == before
+    (tmp_path / "notes.txt").write_text("mine")
+    run_scene(sim(), tmp_path, 1e-6, row, ["step", "time"], frames=1, quiet=True, overwrite=True)
+    assert sorted(p.name for p in (tmp_path / "frames").iterdir()) == ["particles_00000.vtu", "particles_00001.vtu"]
+    assert (tmp_path / "notes.txt").read_text() == "mine", "files that are not a run's outputs are kept"
+    run_scene(sim(), tmp_path, 2e-6, row, ["step", "time"], frames=1, quiet=True, resume=True)  # resume: allowed

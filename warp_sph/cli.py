@@ -57,8 +57,8 @@ def _run(script: str, rest: list[str]) -> int:
     return 0
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Entry point of the ``warp-sph`` command."""
+def build_parser() -> ArgumentParser:
+    """The ``warp-sph`` command's parser, its sub-commands' parsers with it."""
     p = ArgumentParser(prog="warp-sph", description="Updated Lagrangian upwind SPH for metal forming.")
     p.add_argument("--version", action=_Version, help="print the version of warp-sph and exit")
     sub = p.add_subparsers(dest="command", required=True)
@@ -84,6 +84,12 @@ def main(argv: list[str] | None = None) -> int:
     rd.add_argument("--no-dies", action="store_true", help="do not draw the dies")
     rd.add_argument("--png", default=None, help="output PNG path")
     rd.add_argument("--verbose", action="store_true", help="let VTK print its warnings and log lines")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the ``warp-sph`` command."""
+    p = build_parser()
     args, rest = p.parse_known_args(argv)
     if args.command == "info":
         return _info(args.verbose)
