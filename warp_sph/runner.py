@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from warp_sph.console import ArgumentParser, init_warp
+from warp_sph.console import ArgumentParser, init_warp, quiet_vtk
 from warp_sph.errors import InputError, SimulationError
 from warp_sph.io import (
     FrameWriter,
@@ -171,13 +171,14 @@ def run_options(args: argparse.Namespace) -> dict[str, Any]:
 
 
 def check_common(args: argparse.Namespace) -> None:
-    """Validate the common options before any work, and start Warp (quietly unless ``--verbose``).
+    """Validate the common options before any work, and start Warp (quietly unless ``--verbose``, VTK too).
 
     Nothing is written: the output folder is checked for being writable and for holding an earlier run
     (refused unless ``--overwrite`` or ``--resume``), and created only when the run starts (:func:`run_scene`),
     so that a run refused for its input leaves no folder behind.
     """
     init_warp(getattr(args, "verbose", False))
+    quiet_vtk(getattr(args, "verbose", False))  # (scenes that render snapshots)
     if not (args.dx > 0 and math.isfinite(args.dx)):
         raise InputError(f"--dx {args.dx} must be a positive length in metres.")
     if not (args.time_scale > 0 and math.isfinite(args.time_scale)):
@@ -303,6 +304,8 @@ def run_scene(
         check_fresh_output(out, overwrite)
         if overwrite:
             remove_earlier_run(out)
+    elif not (Path(out) / "checkpoint.npz").is_file():
+        raise InputError(f"resume: no checkpoint.npz in '{out}': give the output folder of an earlier run.")
     out = prepare_output_dir(out)
     sim.run_options = options
     ckpt = out / "checkpoint.npz"
@@ -590,7 +593,7 @@ def _terminate(signum: int, frame: object) -> None:
         return
     if signum == signal.SIGINT:
         raise KeyboardInterrupt
-    raise Terminated(f"stopped by {_signal_name(signum)}")
+    raise Terminated(f"stopped by {_signal_name(signum)} outside the step loop (in the set-up or the final outputs)")
 
 
 def _catch_stop_signals() -> dict[int, Any]:
