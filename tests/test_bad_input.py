@@ -24,6 +24,11 @@ SCENE = str(Path(__file__).resolve().parents[1] / "scenes" / "necking_bar.py")
         (["--resume"], "no checkpoint.npz"),
         (["--neighbour-lanes", "0"], "threads per particle"),
         (["--history-every", "0"], "must be >= 1 step"),
+        (["--checkpoint-steps", "0"], "--checkpoint-steps 0 must be >= 1 step"),
+        (["--frame-every", "-1e-6"], "--frame-every -1e-06 must be a positive time in seconds."),
+        (["--end-time", "-1e-6"], "--end-time -1e-06 must be a positive time in seconds."),
+        (["--dx", "1e-3", "--stroke", "-1e-3", "--time-scale", "-inf"], "--time-scale -inf must be a positive factor"),
+        (["--dx", "1e-3", "--midplane-refinement", "0.5", "--refined-length", "30e-3"], "reaches the grip"),
     ],
 )
 def test_scene_refuses_bad_options(tmp_path, args, message):

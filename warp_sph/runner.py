@@ -185,8 +185,16 @@ def check_common(args: argparse.Namespace) -> None:
         raise InputError(f"--time-scale {args.time_scale} must be a positive factor.")
     if args.end_time is not None and not args.end_time > 0:
         raise InputError(f"--end-time {args.end_time} must be a positive time in seconds.")
+    if args.end_time is not None and not math.isfinite(args.end_time):
+        raise InputError(f"--end-time {args.end_time} must be a finite time in seconds.")
     if args.frames < 0:
-        raise InputError("--frames must be >= 0.")
+        raise InputError(f"--frames {args.frames} must be >= 0 (0: no frames).")
+    if args.frame_every is not None and not (args.frame_every > 0 and math.isfinite(args.frame_every)):
+        raise InputError(f"--frame-every {args.frame_every} must be a positive time in seconds.")
+    if not args.checkpoint_minutes > 0:
+        raise InputError(f"--checkpoint-minutes {args.checkpoint_minutes} must be a positive number of minutes.")
+    if args.checkpoint_steps is not None and args.checkpoint_steps < 1:
+        raise InputError(f"--checkpoint-steps {args.checkpoint_steps} must be >= 1 step (leave it out: by time only).")
     if not 1 <= args.neighbour_lanes <= 64:
         raise InputError(f"--neighbour-lanes {args.neighbour_lanes} must be 1 to 64 threads per particle (1: one).")
     if args.history_every < 1:
@@ -300,6 +308,10 @@ def run_scene(
     summary.json (status "interrupted"), then :class:`Terminated`; a second Ctrl-C stops at once (the last
     periodic checkpoint is kept). The handlers are installed for the step loop when this runs in the main
     thread, and the previous ones restored after it. Returns the history columns (from the start of the run)."""
+    if frame_every is not None and not frame_every > 0:  # (before anything is written)
+        raise InputError(f"--frame-every {frame_every} s must be positive.")
+    if checkpoint_every is not None and checkpoint_every < 1:
+        raise InputError(f"--checkpoint-steps {checkpoint_every} must be >= 1 step.")
     if not resume:
         check_fresh_output(out, overwrite)
         if overwrite:
@@ -327,8 +339,6 @@ def run_scene(
             die_writers[name].write_surface(s.t, pts, tri)
 
     if frame_every is not None:  # frames at a fixed interval of process time, and the last one
-        if not frame_every > 0:
-            raise InputError(f"--frame-every {frame_every} s must be positive.")
         frames = max(1, int(math.ceil(end_time / frame_every - 1e-9)))
         frame_times = [min(k * frame_every, end_time) for k in range(frames + 1)]
     else:
