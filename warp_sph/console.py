@@ -52,12 +52,16 @@ def init_warp(verbose: bool = False) -> None:
     if not verbose:
         if hasattr(wp, "LOG_WARNING"):
             wp.config.log_level = wp.LOG_WARNING
-        wp.config.quiet = True  # (the same before Warp 1.10)
+        wp.config.quiet = True  # (its name in older Warp releases)
     if verbose or _warp_initialised(wp):
         wp.init()
         return
     sys.stderr.flush()
-    saved = os.dup(2)
+    try:
+        saved = os.dup(2)
+    except OSError:  # no file descriptor 2 (a detached process): nothing to keep quiet
+        wp.init()
+        return
     with tempfile.TemporaryFile() as capture:
         os.dup2(capture.fileno(), 2)
         try:
