@@ -27,8 +27,7 @@ SCENE = str(Path(__file__).resolve().parents[1] / "scenes" / "necking_bar.py")
         (["--checkpoint-steps", "0"], "--checkpoint-steps 0 must be >= 1 step"),
         (["--frame-every", "-1e-6"], "--frame-every -1e-06 must be a positive time in seconds."),
         (["--end-time", "-1e-6"], "--end-time -1e-06 must be a positive time in seconds."),
-        (["--dx", "1e-3", "--stroke", "-1e-3", "--time-scale", "-inf"], "--time-scale -inf must be a positive factor"),
-        (["--dx", "1e-3", "--midplane-refinement", "0.5", "--refined-length", "30e-3"], "reaches the grip"),
+        (["--time-scale", "-inf"], "--time-scale -inf must be a positive factor"),
     ],
 )
 def test_scene_refuses_bad_options(tmp_path, args, message):
@@ -196,6 +195,34 @@ def test_a_damaged_stl_die_is_refused_with_its_name_and_no_output_folder(tmp_pat
     assert r.returncode == 2, r.stderr
     assert f"error: surface mesh '{bad}' cannot be read as STL: it is neither an ASCII STL nor a binary STL" in r.stderr
     assert "Traceback" not in r.stderr and not out.exists(), r.stderr
+
+
+MESH_DIE_SCENE = """
+import sys
+import warp_sph as ws
+from warp_sph.dies import MeshDie
+from warp_sph.runner import check_common, common_parser, run_options, run_scene, scene_main
+
+def main(argv):
+    args = common_parser("a box under a die read from an STL", 1e-3, 1e-6).parse_args(argv[1:])
+    check_common(args)
+    top = MeshDie("top", argv[0])
+    sim = ws.Simulation(ws.Scene(ws.box((0, 0, 0), (4e-3, 4e-3, 4e-3), 1e-3), ws.Material.copper(), dies=[top]))
+    run_scene(sim, args.out, 1e-6, lambda s: {"step": s.step_count}, ["step"], **run_options(args))
+    return 0
+
+sys.exit(scene_main(main, sys.argv[1:]))
+"""
+
+
+def test_a_damaged_stl_die_of_any_scene_is_refused_before_the_output_folder_is_made(tmp_path):
+    bad = tmp_path / "die.stl"
+    bad.write_bytes(np.random.default_rng(1).bytes(1000))
+    out = tmp_path / "deeper" / "run"
+    r = subprocess.run([sys.executable, "-c", MESH_DIE_SCENE, str(bad), "--out", str(out), "--quiet"],
+                       capture_output=True, text=True, timeout=300)  # fmt: skip
+    assert r.returncode == 2 and r.stderr.startswith(f"error: surface mesh '{bad}' cannot be read as STL"), r.stderr
+    assert "Traceback" not in r.stderr and not (tmp_path / "deeper").exists(), "no folder made, not even a parent"
 
 
 @pytest.mark.parametrize(

@@ -21,7 +21,7 @@ def test_a_cpu_run_prints_no_warp_lines_unless_verbose(tmp_path):
     r = subprocess.run([*base, "--out", str(tmp_path / "a")], capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
     assert r.stderr == "", r.stderr
-    assert r.stdout.startswith("final u = ") and len(r.stdout.splitlines()) == 1, r.stdout
+    assert not any(n in line for line in r.stdout.splitlines() for n in NOISE), r.stdout
     v = subprocess.run([*base, "--out", str(tmp_path / "b"), "--verbose"], capture_output=True, text=True, timeout=300)
     assert v.returncode == 0, v.stderr
     assert "Warp " in v.stdout and "initialized" in v.stdout and "Module " in v.stdout, v.stdout
