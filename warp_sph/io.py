@@ -1,14 +1,15 @@
 """Output: history CSV, VTU particle frames with a PVD collection (ParaView), summary JSON.
 
 Every file is written to a temporary name in the same folder and renamed into place, so a
-crash never leaves a half-written file; the history CSV is appended a whole line at a time
-and flushed.
+crash never leaves a half-written file, and gets the mode of the user's umask (as any file they
+make); the history CSV is appended a whole line at a time and flushed.
 """
 
 from __future__ import annotations
 
 import json
 import os
+import re
 import tempfile
 from collections.abc import Sequence
 from pathlib import Path
@@ -69,7 +70,7 @@ def earlier_run(path: str | Path) -> list[str]:
 
 def describe_earlier_run(path: str | Path) -> str:
     """A short description of the run in an output folder, e.g. ``history.csv (519 rows), summary.json
-    (status completed, t = 7e-03 s)``, for the message that refuses to overwrite it."""
+    (status completed, t = 0.007 s)``, for the message that refuses to overwrite it."""
     out = Path(path)
     parts = []
     for name in earlier_run(out):
@@ -88,12 +89,13 @@ def describe_earlier_run(path: str | Path) -> str:
 
 
 def remove_earlier_run(path: str | Path) -> None:
-    """Delete the outputs a run writes into a folder (:data:`RUN_FILES`, the PVD collections and their VTU
-    frames, the energy plot), so that a new run there does not mix with them; other files are kept."""
+    """Delete the outputs a run writes into a folder (:data:`RUN_FILES`, the PVD collections ``particles.pvd`` and
+    ``die_*.pvd`` and the VTU frames they list, the energy plot), so that a new run there does not mix with them;
+    other files are kept."""
     out = Path(path)
-    import re
-
-    for pvd in out.glob("*.pvd"):
+    for pvd in [out / "particles.pvd", *out.glob("die_*.pvd")]:
+        if not pvd.is_file():
+            continue
         for f in re.findall(r'file="([^"]+)"', pvd.read_text(errors="replace")):
             frame = out / f
             if frame.parent == out / "frames" and frame.suffix == ".vtu" and frame.is_file():
@@ -228,8 +230,6 @@ class FrameWriter:
         self.entries: list[tuple[float, str]] = []
         pvd = Path(out) / f"{name}.pvd"
         if resume_time is not None and pvd.exists():  # continue the collection of an earlier run
-            import re
-
             items = re.findall(r'timestep="([^"]+)"\s+file="([^"]+)"', pvd.read_text())
             self.entries = [(float(t), f) for t, f in items if float(t) <= resume_time * (1 + 1e-12)]
 
