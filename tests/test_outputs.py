@@ -86,7 +86,8 @@ def test_render_colour_limits_are_the_1st_and_99th_percentile_unless_given(tmp_p
     assert robust_clim(np.array([np.nan, 1.0, 2.0, 3.0])) == tuple(np.percentile([1.0, 2.0, 3.0], [1, 99]))
     fixed = frame_view(tmp_path, "pressure", clim=(-5.0, 30.0))
     assert fixed.clim == (-5.0, 30.0) and not fixed.robust
-    with pytest.raises(InputError, match="LO < HI"):
+    assert frame_view(tmp_path, "peeq", clim=(0.0, 0.0)).clim == (0.0, 0.0), "(a range of an elastic run's PEEQ)"
+    with pytest.raises(InputError, match="LO <= HI"):
         frame_view(tmp_path, "pressure", clim=(3.0, 1.0))
 
 

@@ -89,8 +89,8 @@ def frame_view(
         raise InputError(f"--mirror '{mirror}' may only contain the letters x, y, z.")
     if section not in ("", "x", "y", "z"):
         raise InputError(f"--section '{section}' must be one axis letter, x, y or z.")
-    if clim is not None and not (len(clim) == 2 and all(np.isfinite(clim)) and clim[0] < clim[1]):
-        raise InputError(f"--clim {' '.join(str(c) for c in clim)}: give two finite numbers LO < HI.")
+    if clim is not None and not (len(clim) == 2 and all(np.isfinite(clim)) and clim[0] <= clim[1]):
+        raise InputError(f"--clim {' '.join(str(c) for c in clim)}: give two finite numbers LO <= HI.")
     frames = frame_list(run_dir)
     if not frames:
         raise InputError(f"'{run_dir}' has no frames yet.")
