@@ -10,7 +10,6 @@ say why in its commit); ``tests/test_regression.py`` compares against them.
 from __future__ import annotations
 
 import csv
-import dataclasses
 import hashlib
 import io
 import sys
@@ -25,107 +24,50 @@ sys.path.insert(0, str(ROOT / "scenes"))
 sys.path.insert(0, str(ROOT))
 
 
-def _scene(module: str, argv: list[str], **settings: object) -> Callable[[Path], object]:
-    """A builder of scene ``module`` (a script in scenes/) with command-line ``argv``, and settings overridden."""
+def _job(name: str, argv: list[str]) -> Callable[[Path], object]:
+    """A builder of the job scenes/NAME.toml with command-line options ``argv`` (as ``warp-sph run`` takes them)."""
 
     def build(out: Path):
-        import importlib
+        from warp_sph.job.commands import job_from_args, parser
 
-        import warp_sph as ws
-
-        mod = importlib.import_module(module)
-        args = mod.parser().parse_args([*argv, "--out", str(out), "--quiet"])
-        sim = mod.build(args)[0]
-        if settings:
-            sim = ws.Simulation(sim.scene, dataclasses.replace(sim.settings, **settings))
-        return sim
+        args = parser("run").parse_args([str(ROOT / "scenes" / f"{name}.toml"), *argv, "--out", str(out), "--quiet"])
+        return job_from_args(args).build().sim
 
     return build
 
 
+NECK = ["--dx", "2.1e-3", "--time-scale", "20"]
+PLATE = ["--dx", "8e-3", "--time-scale", "100"]
+HUB = ["--dx", "2e-3", "--time-scale", "1000", "--set", "solver.verlet_skin=0.0"]
+
 # name -> (builder, steps)
 CASES: dict[str, tuple[Callable[[Path], object], int]] = {
-    "necking_total_lagrangian": (_scene("necking_bar", ["--dx", "2.1e-3", "--time-scale", "20"]), 30),
-    "necking_updated_lagrangian": (
-        _scene("necking_bar", ["--dx", "2.1e-3", "--time-scale", "20", "--reference-interval", "1"]),
-        30,
-    ),
+    "necking_total_lagrangian": (_job("necking_bar", NECK), 30),
+    "necking_updated_lagrangian": (_job("necking_bar", [*NECK, "--reference-interval", "1"]), 30),
     "necking_skin_reorder_lanes": (
-        _scene(
-            "necking_bar",
-            [
-                "--dx",
-                "2.1e-3",
-                "--time-scale",
-                "20",
-                "--reference-interval",
-                "1",
-                "--reorder-every",
-                "7",
-                "--neighbour-lanes",
-                "3",
-            ],
-            verlet_skin=0.3,
-        ),
+        _job("necking_bar", [*NECK, "--reference-interval", "1", "--reorder-every", "7", "--neighbour-lanes", "3",
+                             "--set", "solver.verlet_skin=0.3"]),
         30,
     ),  # fmt: skip
     "necking_graded": (
-        _scene(
-            "necking_bar",
-            [
-                "--dx",
-                "2.1e-3",
-                "--time-scale",
-                "20",
-                "--midplane-refinement",
-                "0.5",
-                "--refined-length",
-                "4e-3",
-                "--refinement-ramp",
-                "4e-3",
-            ],
-        ),
+        _job("necking_bar", [*NECK, "--set", "billet.grading_ratio=0.5", "--set", "billet.grading_length=4e-3",
+                             "--set", "billet.grading_ramp=4e-3"]),
         20,
     ),  # fmt: skip
-    "plate_ghost_dies": (_scene("plate_forging", ["--dx", "8e-3", "--time-scale", "100"]), 30),
-    "plate_ghost_tresca": (
-        _scene("plate_forging", ["--dx", "8e-3", "--time-scale", "100", "--friction-factor", "0.5"]),
-        20,
-    ),
-    "plate_kinematic_contact": (
-        _scene("plate_forging", ["--dx", "8e-3", "--time-scale", "100", "--no-ghost-dies"]),
-        30,
-    ),
+    "plate_ghost_dies": (_job("plate_forging", PLATE), 30),
+    "plate_ghost_tresca": (_job("plate_forging", [*PLATE, "--set", "dies.*.friction=tresca", "--set", "dies.*.m=0.5"]), 20),
+    "plate_kinematic_contact": (_job("plate_forging", [*PLATE, "--set", "dies.*.contact=kinematic"]), 30),
     "hub_kinematic_contact": (
-        _scene(
-            "complex_die_forging",
-            ["--dx", "2e-3", "--time-scale", "1000", "--end-time", "1e-5", "--billet-height", "18.6e-3"],
-        ),
+        _job("complex_die_forging", [*HUB, "--set", "billet.height=18.6e-3", "--set", "dies.*.contact=kinematic"]),
         30,
     ),
-    "hub_ghost_mesh_dies": (
-        _scene(
-            "complex_die_forging",
-            [
-                "--dx",
-                "2e-3",
-                "--time-scale",
-                "1000",
-                "--end-time",
-                "1e-5",
-                "--billet-height",
-                "20.5e-3",
-                "--ghost-dies",
-            ],
-        ),
+    "hub_ghost_mesh_dies": (_job("complex_die_forging", [*HUB, "--set", "billet.height=20.5e-3"]), 30),
+    "taylor_ghost_wall": (_job("taylor_bar", ["--dx", "8e-4"]), 30),
+    "taylor_rigid_wall": (
+        _job("taylor_bar", ["--dx", "8e-4", "--set", "dies.wall.contact=kinematic", "--set", "billet.face_layers=bottom"]),
         30,
     ),
-    "taylor_ghost_wall": (_scene("taylor_bar", ["--dx", "8e-4"]), 30),
-    "taylor_rigid_wall": (_scene("taylor_bar", ["--dx", "8e-4", "--face", "wall"]), 30),
-    "taylor_fixed_face_updated": (
-        _scene("taylor_bar", ["--dx", "8e-4", "--face", "fixed", "--reference-interval", "1"]),
-        30,
-    ),
+    "taylor_fixed_face_updated": (_job("taylor_fixed_face", ["--dx", "8e-4", "--reference-interval", "1"]), 30),
 }
 
 

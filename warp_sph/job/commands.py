@@ -1,0 +1,373 @@
+"""``warp-sph run JOB.toml`` and ``warp-sph check JOB.toml``: the command line over a job, and the Python API's
+:func:`load`, :func:`run` and :func:`check` behind it."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import importlib
+import inspect
+import json
+import math
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from warp_sph.errors import InputError
+from warp_sph.job.build import Built, build
+from warp_sph.job.parse import apply_setting, from_dict, read_toml
+from warp_sph.job.schema import Job
+
+
+def _resolve_files(job: Job, base: Path) -> Job:
+    """The job with its STL paths made relative to the job file's folder (absolute paths kept)."""
+    for d in job.dies:
+        if d.file and not Path(d.file).is_absolute():
+            d.file = str((base / d.file).resolve())
+        if d.file and not Path(d.file).is_file():
+            raise InputError(f"die '{d.name}': file '{d.file}' not found.")
+    b = job.billet
+    if b.file and not Path(b.file).is_absolute():
+        b.file = str((base / b.file).resolve())
+    if b.file and not Path(b.file).is_file():
+        raise InputError(f"billet.file '{b.file}' not found.")
+    return job
+
+
+def load(path: str | Path, settings: list[str] | None = None) -> Job:
+    """The job of a TOML file, with ``settings`` (``KEY=VALUE`` strings, as ``--set``) applied first; every key
+    checked."""
+    data = read_toml(path)
+    for s in settings or []:
+        apply_setting(data, s)
+    return _resolve_files(from_dict(Job, data), Path(path).resolve().parent)
+
+
+def _solver_function(name: str) -> Callable[..., Any]:
+    """A function of the module that defines :class:`warp_sph.Simulation` (or of one beside it)."""
+    import warp_sph
+
+    candidates = [warp_sph.Simulation.__module__, "warp_sph", "warp_sph.stepper", "warp_sph.solver"]
+    for mod in candidates:
+        try:
+            f = getattr(importlib.import_module(mod), name, None)
+        except ImportError:
+            continue
+        if f is not None:
+            return f
+    raise ImportError(f"warp_sph has no {name}")  # pragma: no cover
+
+
+def physics(job: Job) -> dict[str, Any]:
+    """The job's solution-deciding keys as flat JSON values (``solver.dx`` ...), kept in checkpoints so that a
+    resumed run is checked against them (the device, outputs, and lanes and reordering that change round-off only,
+    are left out)."""
+    d = dataclasses.asdict(job)
+    d.pop("output")
+    for k in ("device", "neighbour_lanes", "reorder_interval", "graph"):
+        d["solver"].pop(k)
+    flat: dict[str, Any] = {}
+
+    def walk(prefix: str, v: Any) -> None:
+        if isinstance(v, dict):
+            for k, x in v.items():
+                walk(f"{prefix}.{k}" if prefix else k, x)
+        elif isinstance(v, list) and v and isinstance(v[0], dict):
+            for i, x in enumerate(v):
+                walk(f"{prefix}.{x.get('name', i)}", x)
+        elif isinstance(v, float) and not math.isfinite(v):
+            flat[prefix] = str(v)
+        else:
+            flat[prefix] = [list(x) if isinstance(x, tuple) else x for x in v] if isinstance(v, (list, tuple)) else v
+
+    walk("", d)
+    return flat
+
+
+def run(
+    job: Job,
+    out: str | Path,
+    end_time: float | None = None,
+    resume: bool = False,
+    overwrite: bool = False,
+    quiet: bool = False,
+    extra: Callable[[Any], dict[str, float]] | None = None,
+    extra_columns: list[str] | None = None,
+    summary: dict[str, Any] | None = None,
+    on_record: Callable[[Any, dict[str, float]], None] | None = None,
+    on_step: Callable[[Any], None] | None = None,
+    built: Built | None = None,
+) -> tuple[Built, dict[str, np.ndarray]]:
+    """Run a job with every output of ``warp-sph run``: history.csv, frames, checkpoints, summary.json.
+
+    Args:
+        job: The job.
+        out: Output folder (created when the run starts).
+        end_time: Process time [s] to stop at (default: the job's end).
+        resume: Continue the run in ``out`` from its checkpoint (the same history as an uninterrupted run).
+        overwrite: Replace an earlier run in ``out``.
+        quiet: No progress line.
+        extra: Extra history values of a state (case-specific measures), columns ``extra_columns``.
+        extra_columns: Their names, with units.
+        summary: Entries added to summary.json.
+        on_record: Called with the simulation and each history row.
+        on_step: Called after every step.
+        built: The job already built (:func:`warp_sph.job.build.build`), e.g. with a script's additions.
+
+    Returns:
+        The built job and the history columns.
+    """
+    from warp_sph import runner
+
+    b = built if built is not None else build(job, end_time)
+    columns = b.columns + list(extra_columns or [])
+    row = b.row if extra is None else (lambda s: {**b.row(s), **extra(s)})
+    o = job.output
+    out = Path(out)
+    opts = physics(job)
+    if resume:
+        ckpt = out / "checkpoint.npz"
+        if not ckpt.is_file():
+            raise InputError(f"--resume: no checkpoint.npz in '{out}': give the output folder of an earlier run.")
+        runner.check_resume_options(argparse.Namespace(**opts), ckpt)
+    kwargs: dict[str, Any] = {}
+    if "overwrite" in inspect.signature(runner.run_scene).parameters:
+        kwargs["overwrite"] = overwrite
+    elif not overwrite and not resume and (out / "history.csv").is_file():
+        raise InputError(f"'{out}' holds an earlier run: give another output folder, --resume it or --overwrite it.")
+    info = {"job": job.name, "time_scale": job.solver.time_scale, **(summary or {})}
+    hist = runner.run_scene(
+        b.sim,
+        out,
+        b.end_time,
+        row,
+        columns,
+        frames=o.frames,
+        history_every=o.history_every,
+        quiet=quiet,
+        summary=info,
+        on_record=on_record,
+        on_step=on_step,
+        resume=resume,
+        checkpoint_minutes=o.checkpoint_minutes,
+        checkpoint_every=o.checkpoint_steps,
+        frame_every=o.frame_every,
+        options=opts,
+        **kwargs,
+    )
+    return b, hist
+
+
+def check(job: Job, probe_steps: int = 5) -> dict[str, Any]:
+    """Validate a job without running it: particle count, device memory [bytes], first time step [s], estimated
+    steps and run time [s] on the job's device from a short timed probe of ``probe_steps`` steps (after one step
+    that compiles the kernels). Nothing is written."""
+    t0 = time.perf_counter()
+    b = build(job)
+    sim = b.sim
+    estimate = _solver_function("estimate_device_bytes")
+    capacity = int(getattr(sim, "capacity", 0) or 0)
+    sim.step()
+    dt0 = float(sim.info.dt)
+    capacity = int(getattr(sim.info, "capacity", capacity) or capacity)
+    memory = estimate(sim.n, capacity, len(job.dies), lanes=job.solver.neighbour_lanes)
+    t1 = time.perf_counter()
+    steps0 = sim.step_count
+    for _ in range(probe_steps):
+        sim.step()
+    wall = time.perf_counter() - t1
+    per_step = wall / max(sim.step_count - steps0, 1)
+    dt = sim.t / sim.step_count
+    steps = int(math.ceil(b.end_time / dt))
+    return {
+        "job": job.name,
+        "particles": sim.n,
+        "dx_m": job.solver.dx,
+        "device": sim.device,
+        "device_memory_bytes": int(memory),
+        "first_time_step_s": dt0,
+        "end_time_s": b.end_time,
+        "estimated_steps": steps,
+        "probe_seconds_per_step": per_step,
+        "estimated_run_seconds": steps * per_step,
+        "setup_seconds": t1 - t0,
+        "columns": b.columns,
+    }
+
+
+def _check_text(r: dict[str, Any]) -> str:
+    mem = r["device_memory_bytes"]
+    return "\n".join(
+        [
+            f"job '{r['job']}': valid",
+            f"  particles            {r['particles']}  (dx = {r['dx_m']:g} m)",
+            f"  device memory        {mem / 2**20:.1f} MiB on {r['device']} (estimate)",
+            f"  first time step      {r['first_time_step_s']:.4e} s",
+            f"  end time             {r['end_time_s']:.4e} s",
+            f"  estimated steps      {r['estimated_steps']}",
+            f"  estimated run time   {r['estimated_run_seconds']:.3g} s on {r['device']} "
+            f"({1e3 * r['probe_seconds_per_step']:.3g} ms a step, measured over a few steps; the time step may fall "
+            "as the part deforms)",
+            f"  history columns      {', '.join(r['columns'])}",
+        ]
+    )
+
+
+def _float_values(argv: list[str]) -> list[str]:
+    """``--dx -1e-3`` as ``--dx=-1e-3``: a negative number after an option reaches our own message."""
+    out: list[str] = []
+    i = 0
+    while i < len(argv):
+        a = argv[i]
+        if a.startswith("--") and "=" not in a and i + 1 < len(argv) and argv[i + 1].startswith("-"):
+            try:
+                float(argv[i + 1])
+            except ValueError:
+                pass
+            else:
+                out.append(f"{a}={argv[i + 1]}")
+                i += 2
+                continue
+        out.append(a)
+        i += 1
+    return out
+
+
+def parser(command: str = "run") -> argparse.ArgumentParser:
+    """Options of ``warp-sph run|check JOB.toml``: each replaces the file's value."""
+    p = argparse.ArgumentParser(prog=f"warp-sph {command}", description=f"{command} a forging job (docs/JOBS.md)")
+    p.add_argument("job", help="job file, e.g. scenes/plate_forging.toml")
+    p.add_argument("--dx", type=float, help="particle spacing [m] (solver.dx)")
+    p.add_argument("--device", help="Warp device: cpu or cuda:0 (solver.device)")
+    p.add_argument("--time-scale", type=float, help="process speed-up factor (solver.time_scale)")
+    p.add_argument("--mass-scaling", type=float, help="density factor (solver.mass_scaling)")
+    p.add_argument("--cfl-floor", type=float, help="CFL length floor, fraction of dx (solver.cfl_floor)")
+    p.add_argument("--reference-interval", type=int, help="steps between reference updates (solver.reference_interval)")
+    p.add_argument(
+        "--reorder-every", type=int, metavar="STEPS", help="Z-order re-sort interval (solver.reorder_interval)"
+    )
+    p.add_argument("--neighbour-lanes", type=int, metavar="LANES", help="threads per particle (solver.neighbour_lanes)")
+    p.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="any key of the file, e.g. --set dies.top.mu=0.2 (arrays by name, index or *)",
+    )
+    if command == "run":
+        p.add_argument("--out", type=Path, default=None, help="output folder (default: results/JOB_NAME)")
+        p.add_argument("--end-time", type=float, help="stop at this process time [s]")
+        p.add_argument("--frames", type=int, help="ParaView frames over the run (output.frames)")
+        p.add_argument("--frame-every", type=float, help="process time between frames [s] (output.frame_every)")
+        p.add_argument("--history-every", type=int, metavar="STEPS", help="steps between history rows")
+        p.add_argument("--checkpoint-minutes", type=float, help="wall-clock minutes between checkpoints")
+        p.add_argument("--checkpoint-steps", type=int, help="also checkpoint every this many steps")
+        p.add_argument(
+            "--resume",
+            nargs="?",
+            const=True,
+            default=False,
+            metavar="DIR",
+            help="continue the run in DIR (default: --out) from its last checkpoint",
+        )
+        p.add_argument("--overwrite", action="store_true", help="replace an earlier run in the output folder")
+        p.add_argument("--quiet", action="store_true", help="no progress line")
+    else:
+        p.add_argument("--probe-steps", type=int, default=5, help="steps of the timed probe")
+        p.add_argument("--json", action="store_true", help="print the figures as JSON")
+    return p
+
+
+OVERRIDES = {
+    "dx": "solver.dx",
+    "device": "solver.device",
+    "time_scale": "solver.time_scale",
+    "mass_scaling": "solver.mass_scaling",
+    "cfl_floor": "solver.cfl_floor",
+    "reference_interval": "solver.reference_interval",
+    "reorder_every": "solver.reorder_interval",
+    "neighbour_lanes": "solver.neighbour_lanes",
+    "frames": "output.frames",
+    "frame_every": "output.frame_every",
+    "history_every": "output.history_every",
+    "checkpoint_minutes": "output.checkpoint_minutes",
+    "checkpoint_steps": "output.checkpoint_steps",
+}
+
+
+def job_from_args(args: argparse.Namespace) -> Job:
+    """The job file with the command line's values in place of its own (every one checked as a key of the file)."""
+    data = read_toml(args.job)
+    for s in args.set:
+        apply_setting(data, s)
+    for opt, dotted in OVERRIDES.items():
+        v = getattr(args, opt, None)
+        if v is not None:
+            table, k = dotted.split(".")
+            data.setdefault(table, {})[k] = v
+    try:
+        job = from_dict(Job, data)
+    except InputError as exc:  # name the option, not only the key
+        for opt, dotted in OVERRIDES.items():
+            if getattr(args, opt, None) is not None and str(exc).startswith(dotted + " "):
+                raise InputError(f"--{opt.replace('_', '-')}: {exc}") from exc
+        raise
+    return _resolve_files(job, Path(args.job).resolve().parent)
+
+
+def _guarded(f: Callable[[], int]) -> int:
+    from warp_sph.runner import scene_main
+
+    return scene_main(lambda argv: f())
+
+
+def run_main(argv: list[str] | None = None) -> int:
+    """``warp-sph run JOB.toml [options]``: exit 0 done, 2 refused input, 3 unstable, 130 interrupted."""
+    import warp as wp
+
+    wp.config.quiet = True
+    args = parser("run").parse_args(_float_values(list(sys.argv[1:] if argv is None else argv)))
+
+    def go() -> int:
+        job = job_from_args(args)
+        out = args.out
+        resume = args.resume
+        if isinstance(resume, str):
+            out, resume = Path(resume), True
+        out = Path(out) if out is not None else Path("results") / job.name
+        if args.end_time is not None and not args.end_time > 0:
+            raise InputError(f"--end-time {args.end_time} must be a positive time in seconds.")
+        b, hist = run(job, out, end_time=args.end_time, resume=bool(resume), overwrite=args.overwrite, quiet=args.quiet)
+        last = {k: float(v[-1]) for k, v in hist.items()}
+        print(
+            f"{job.name}: t = {last['time_s']:.4e} s after {int(last['step'])} steps; "
+            + ", ".join(
+                f"{k} {v:.4g}"
+                for k, v in last.items()
+                if k.startswith(("force_", "fill_", "flash_", "reaction_", "stroke_"))
+            )
+            + f"; outputs in {out}"
+        )
+        return 0
+
+    return _guarded(go)
+
+
+def check_main(argv: list[str] | None = None) -> int:
+    """``warp-sph check JOB.toml [options]``: validate a job and estimate its run; exit 0 valid, 2 refused."""
+    import warp as wp
+
+    wp.config.quiet = True
+    args = parser("check").parse_args(_float_values(list(sys.argv[1:] if argv is None else argv)))
+
+    def go() -> int:
+        job = job_from_args(args)
+        r = check(job, args.probe_steps)
+        print(json.dumps(r, indent=2) if args.json else _check_text(r))
+        return 0
+
+    return _guarded(go)
