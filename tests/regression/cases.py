@@ -38,36 +38,81 @@ def _job(name: str, argv: list[str]) -> Callable[[Path], object]:
 
 NECK = ["--dx", "2.1e-3", "--time-scale", "20"]
 PLATE = ["--dx", "8e-3", "--time-scale", "100"]
-HUB = ["--dx", "2e-3", "--time-scale", "1000", "--set", "solver.verlet_skin=0.0"]
+# the impact face held (u_z = 0 on the particle layer of the face) instead of a wall
+FIXED_FACE = 'prescribed=[{name = "face", region_max = [inf, inf, 0.0], components = ["z"]}]'
+TRESCA = ["--set", "dies.*.friction=tresca", "--set", "dies.*.m=0.5"]
+GHOST = ["--set", "dies.*.contact=ghost"]
+# kinematic contact with lift-off: a particle layer on the impact face, the wall dx/2 below it
+RIGID_WALL = ["--set", "dies.wall.contact=kinematic", "--set", "billet.face_layers=bottom"]
+HUB = ["--dx", "2e-3", "--time-scale", "1000"]
 
 # name -> (builder, steps)
 CASES: dict[str, tuple[Callable[[Path], object], int]] = {
     "necking_total_lagrangian": (_job("necking_bar", NECK), 30),
     "necking_updated_lagrangian": (_job("necking_bar", [*NECK, "--reference-interval", "1"]), 30),
     "necking_skin_reorder_lanes": (
-        _job("necking_bar", [*NECK, "--reference-interval", "1", "--reorder-every", "7", "--neighbour-lanes", "3",
-                             "--set", "solver.verlet_skin=0.3"]),
+        _job(
+            "necking_bar",
+            [
+                *NECK,
+                "--reference-interval",
+                "1",
+                "--reorder-every",
+                "7",
+                "--neighbour-lanes",
+                "3",
+                "--set",
+                "solver.verlet_skin=0.3",
+            ],
+        ),
         30,
     ),  # fmt: skip
     "necking_graded": (
-        _job("necking_bar", [*NECK, "--set", "billet.grading_ratio=0.5", "--set", "billet.grading_length=4e-3",
-                             "--set", "billet.grading_ramp=4e-3"]),
+        _job(
+            "necking_bar",
+            [
+                *NECK,
+                "--set",
+                "billet.grading_ratio=0.5",
+                "--set",
+                "billet.grading_length=4e-3",
+                "--set",
+                "billet.grading_ramp=4e-3",
+            ],
+        ),
         20,
     ),  # fmt: skip
     "plate_ghost_dies": (_job("plate_forging", PLATE), 30),
-    "plate_ghost_tresca": (_job("plate_forging", [*PLATE, "--set", "dies.*.friction=tresca", "--set", "dies.*.m=0.5"]), 20),
+    "plate_ghost_tresca": (_job("plate_forging", [*PLATE, *TRESCA]), 20),
     "plate_kinematic_contact": (_job("plate_forging", [*PLATE, "--set", "dies.*.contact=kinematic"]), 30),
     "hub_kinematic_contact": (
-        _job("complex_die_forging", [*HUB, "--set", "billet.height=18.6e-3", "--set", "dies.*.contact=kinematic"]),
+        _job("complex_die_forging", [*HUB, "--set", "billet.height=18.6e-3"]),
         30,
     ),
-    "hub_ghost_mesh_dies": (_job("complex_die_forging", [*HUB, "--set", "billet.height=20.5e-3"]), 30),
+    "hub_ghost_mesh_dies": (_job("complex_die_forging", [*HUB, "--set", "billet.height=20.5e-3", *GHOST]), 30),
     "taylor_ghost_wall": (_job("taylor_bar", ["--dx", "8e-4"]), 30),
     "taylor_rigid_wall": (
-        _job("taylor_bar", ["--dx", "8e-4", "--set", "dies.wall.contact=kinematic", "--set", "billet.face_layers=bottom"]),
+        _job("taylor_bar", ["--dx", "8e-4", *RIGID_WALL]),
         30,
     ),
-    "taylor_fixed_face_updated": (_job("taylor_fixed_face", ["--dx", "8e-4", "--reference-interval", "1"]), 30),
+    "taylor_fixed_face_updated": (
+        _job(
+            "taylor_bar",
+            [
+                "--dx",
+                "8e-4",
+                "--reference-interval",
+                "1",
+                "--set",
+                "dies=[]",
+                "--set",
+                "billet.face_layers=bottom",
+                "--set",
+                FIXED_FACE,
+            ],
+        ),
+        30,
+    ),  # fmt: skip
 }
 
 
