@@ -1,4 +1,4 @@
-"""The ``warp-sph`` command: ``info``, ``run SCENE.py [options]``, ``render OUT --field F --time T``."""
+"""The ``warp-sph`` command: ``info``, ``run JOB.toml|SCENE.py [options]``, ``check JOB.toml``, ``render OUT ...``."""
 
 from __future__ import annotations
 
@@ -25,6 +25,10 @@ def _info() -> int:
 
 
 def _run(script: str, rest: list[str]) -> int:
+    if script.endswith(".toml"):  # a job file (docs/JOBS.md)
+        from warp_sph.job import run_main
+
+        return run_main([script, *rest])
     path = Path(script)
     if not path.is_file():
         sys.stderr.write(f"error: scene script '{script}' not found: give the path of a file in scenes/.\n")
@@ -42,8 +46,10 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="warp-sph", description="Updated Lagrangian upwind SPH for metal forming.")
     sub = p.add_subparsers(dest="command", required=True)
     sub.add_parser("info", help="Warp version and the devices found")
-    r = sub.add_parser("run", help="run a scene script; options after it go to the scene (see SCENE.py --help)")
-    r.add_argument("script", help="path of a scene script, e.g. scenes/necking_bar.py")
+    r = sub.add_parser("run", help="run a job file (JOB.toml, docs/JOBS.md) or a scene script; options follow it")
+    r.add_argument("script", help="a job file, e.g. scenes/plate_forging.toml, or a scene script")
+    c = sub.add_parser("check", help="validate a job file and estimate its run (particles, memory, steps, time)")
+    c.add_argument("job", help="a job file, e.g. scenes/plate_forging.toml")
     rd = sub.add_parser("render", help="offscreen PNG snapshot of a run's frame")
     rd.add_argument("run_dir", help="the --out folder of a scene run")
     rd.add_argument("--field", default="peeq", help="pressure, von_mises, peeq, J, displacement, velocity, neighbours")
@@ -59,6 +65,10 @@ def main(argv: list[str] | None = None) -> int:
     args, rest = p.parse_known_args(argv)
     if args.command == "info":
         return _info()
+    if args.command == "check":
+        from warp_sph.job import check_main
+
+        return check_main([args.job, *rest])
     if args.command == "render":
         from warp_sph.errors import InputError
         from warp_sph.render import render

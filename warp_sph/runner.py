@@ -391,12 +391,12 @@ def run_scene(
 
 
 ENERGY_COLUMNS = [
-    "kinetic_energy",
-    "internal_energy",
-    "plastic_work",
-    "external_work",
-    "contact_dissipation",
-    "numerical_dissipation",
+    "kinetic_energy_J",
+    "internal_energy_J",
+    "plastic_work_J",
+    "external_work_J",
+    "contact_dissipation_J",
+    "numerical_dissipation_J",
     "energy_balance_error",
     "ke_over_ie",
 ]
@@ -405,28 +405,35 @@ ENERGY_COLUMNS = [
 def energy_row(sim: Simulation, factor: float = 1.0) -> dict[str, float]:
     """The energy ledger for a history row [J], times ``factor`` (the symmetry multiple: 4 for a quarter model).
 
-    internal_energy is the stored elastic energy; energy_balance_error is the ledger's residual over
-    the energy put in (external work + initial kinetic energy), a fraction; ke_over_ie is kinetic over
-    internal (elastic + plastic) energy.
+    The keys are the history columns (:data:`ENERGY_COLUMNS`, SI units in their names): internal_energy_J is the
+    stored elastic energy; energy_balance_error is the ledger's residual over the energy put in (external work +
+    initial kinetic energy), a fraction; ke_over_ie is kinetic over internal (elastic + plastic) energy.
     """
     e = sim.energies()
     supplied = e["external"] + sim.kinetic0
     ie = e["elastic"] + e["plastic"]
     return {
-        "kinetic_energy": factor * e["kinetic"],
-        "internal_energy": factor * e["elastic"],
-        "plastic_work": factor * e["plastic"],
-        "external_work": factor * e["external"],
-        "contact_dissipation": factor * e["contact_dissipation"],
-        "numerical_dissipation": factor * e["numerical_dissipation"],
+        "kinetic_energy_J": factor * e["kinetic"],
+        "internal_energy_J": factor * e["elastic"],
+        "plastic_work_J": factor * e["plastic"],
+        "external_work_J": factor * e["external"],
+        "contact_dissipation_J": factor * e["contact_dissipation"],
+        "numerical_dissipation_J": factor * e["numerical_dissipation"],
         "energy_balance_error": e["balance_error"] / supplied if abs(supplied) > 0 else 0.0,
         "ke_over_ie": e["kinetic"] / ie if ie > 0 else 0.0,
     }
 
 
 def plot_energies(hist: dict[str, np.ndarray], path: Path, x: str = "time") -> Path | None:
-    """PNG of the energy ledger over ``x`` (a history column): the work put in against where it went."""
-    if not all(c in hist for c in ENERGY_COLUMNS[:6]) or len(hist[x]) < 2:
+    """PNG of the energy ledger over ``x`` (a history column; ``"time"``, ``"stroke"`` or ``"end_displacement"`` name
+    the columns with units, and for ``"time"`` a stroke or end displacement column is preferred where there is one):
+    the work put in against where it went."""
+    if not all(c in hist for c in ENERGY_COLUMNS[:6]):
+        return None
+    names = {"time": ["stroke_m", "end_displacement_m", "time_s", "time"], "stroke": ["stroke_m", "stroke"],
+             "end_displacement": ["end_displacement_m", "end_displacement"]}.get(x, [x])  # fmt: skip
+    x = next((c for c in names if c in hist), None)
+    if x is None or len(hist[x]) < 2:
         return None
     try:
         import matplotlib
@@ -435,18 +442,19 @@ def plot_energies(hist: dict[str, np.ndarray], path: Path, x: str = "time") -> P
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    scale, label = (1e3, f"{x} [mm]") if x in ("stroke", "end_displacement") else (1e6, "time [us]")
+    length = x.startswith(("stroke", "end_displacement"))
+    scale, label = (1e3, f"{x.removesuffix('_m')} [mm]") if length else (1e6, "time [us]")
     u = scale * hist[x]
     parts = [
-        ("kinetic_energy", "kinetic"),
-        ("internal_energy", "stored elastic"),
-        ("plastic_work", "plastic work"),
-        ("contact_dissipation", "contact (friction, impact)"),
-        ("numerical_dissipation", "upwind dissipation"),
+        ("kinetic_energy_J", "kinetic"),
+        ("internal_energy_J", "stored elastic"),
+        ("plastic_work_J", "plastic work"),
+        ("contact_dissipation_J", "contact (friction, impact)"),
+        ("numerical_dissipation_J", "upwind dissipation"),
     ]
     fig, ax = plt.subplots(figsize=(6.4, 4.2))
     ax.stackplot(u, *[hist[c] for c, _ in parts], labels=[lab for _, lab in parts], alpha=0.8)
-    supplied = hist["external_work"] + hist["kinetic_energy"][0]  # (the first row is t = 0)
+    supplied = hist["external_work_J"] + hist["kinetic_energy_J"][0]  # (the first row is t = 0)
     ax.plot(u, supplied, "k--", lw=1.5, label="work put in (external + initial kinetic)")
     ax.set_xlabel(label)
     ax.set_ylabel("energy, whole part [J]")

@@ -242,6 +242,22 @@ def _cylinder(job: Job, b: Billet, dx: float, sym: list[str], layers: str, dies,
     return ws.Body(full.positions[keep], vol, dx, full.symmetry_planes, full.plane_layer)
 
 
+def check_dx(job: Job) -> None:
+    """InputError when the spacing leaves fewer than 3 particles across the billet's smallest dimension."""
+    b, dx = job.billet, job.solver.dx
+    if b.shape in ("cylinder", "ring"):
+        size = min(b.radius - (b.inner_radius if b.shape == "ring" else 0.0), b.height)
+    elif b.shape == "box":
+        size = float(np.min(np.asarray(b.hi) - np.asarray(b.lo)))
+    else:
+        return  # an STL billet: its lattice fill refuses a spacing too large for it
+    if dx > size / 3 * (1 + 1e-6):
+        raise InputError(
+            f"solver.dx = {dx:g} m is too coarse for the billet (smallest dimension {size:g} m): use at "
+            f"most {size / 3:.4g} m, 3 particles across it."
+        )
+
+
 def make_die(d: Die, law: MotionLaw, dx: float) -> FlatDie | MeshDie:
     """The rigid die of a job table."""
     mu = math.inf if d.friction == "sticking" else d.mu
@@ -264,8 +280,8 @@ def make_die(d: Die, law: MotionLaw, dx: float) -> FlatDie | MeshDie:
 
 
 def check_symmetry(job: Job, dies: list[FlatDie | MeshDie], laws: list[MotionLaw], geometry: dict) -> None:
-    """InputError unless every die, its motion, the prescribed sets and the initial velocity are symmetric about each
-    declared plane."""
+    """InputError unless every die and its motion are symmetric about each declared plane (a die is its own mirror
+    image; the billet, its prescribed sets and initial velocity are the model's side, mirrored by the solver)."""
     for a in job.symmetry:
         i = AXIS[a]
         plane = f"symmetry plane {a} = 0"
@@ -289,18 +305,12 @@ def check_symmetry(job: Job, dies: list[FlatDie | MeshDie], laws: list[MotionLaw
             mirrored[:, i] *= -1.0
             size = float(np.max(pts.max(axis=0) - pts.min(axis=0)))
             phi = np.abs(geometry[spec.name].signed_distance(mirrored, die.offset))
-            if phi.max() > 1e-6 * size + 1e-3 * job.solver.dx:
+            if phi.max() > max(0.05 * job.solver.dx, 1e-3 * size):  # facets of curved faces: chords
                 raise InputError(
                     f"{plane}: STL die '{spec.name}' is not symmetric about it (a mirrored face centre lies "
                     f"{phi.max():.3g} m off the surface): give the full die, centred on the plane, or "
                     "model without this plane."
                 )
-        for p in job.prescribed:
-            law = motion_law(p.motion, 1.0, f"prescribed '{p.name}'")
-            if law.moving and abs(law.direction[i]) > 1e-12:
-                raise InputError(f"{plane}: prescribed set '{p.name}' moves across it.")
-        if abs(job.billet.velocity[i]) > 0:
-            raise InputError(f"{plane}: billet.velocity = {list(job.billet.velocity)} crosses it.")
 
 
 def copies_along(symmetry: list[str], axis: np.ndarray) -> float:
@@ -325,6 +335,10 @@ def build(job: Job, end_time: float | None = None) -> Built:
     """The job's :class:`warp_sph.Simulation` and its history (no file is written). ``end_time`` [s], the process
     time of this run, replaces the job's (at most the job's when that is set by a stroke)."""
     s, dx = job.solver, job.solver.dx
+    from warp_sph.job.commands import _solver_function
+
+    _solver_function("resolve_device")(s.device)  # before any work: the device exists
+    check_dx(job)
     names = [d.name for d in job.dies] + [p.name for p in job.prescribed]
     if len(set(names)) != len(names):
         raise InputError(f"die and prescribed-set names must be distinct: {names}.")

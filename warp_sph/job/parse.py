@@ -39,16 +39,27 @@ def check_range(value: float, where: str, md: dict[str, Any]) -> None:
         raise InputError(f"{where} = nan: give a number.")
     bad_lo = lo is not None and (value < lo or (md.get("lo_open") and value == lo))
     bad_hi = hi is not None and (value > hi or (md.get("hi_open") and value == hi))
-    if bad_lo or bad_hi:
-        left = "" if lo is None else ("(" if md.get("lo_open") else "[") + f"{lo:g}"
-        right = "" if hi is None else f"{hi:g}" + (")" if md.get("hi_open") else "]")
-        if lo is not None and hi is not None:
-            allowed = f"in {left}, {right}"
-        elif lo is not None:
-            allowed = (">" if md.get("lo_open") else ">=") + f" {lo:g}"
-        else:
-            allowed = ("<" if md.get("hi_open") else "<=") + f" {hi:g}"
-        raise InputError(f"{where} = {value:g}{unit} is out of range: allowed {allowed}{unit}.")
+    if not (bad_lo or bad_hi):
+        return
+    doc = md.get("doc", "")
+    first = doc.split(". ")[0].split(":")[0].split(" (")[0].rstrip(".")
+    if first[:2].istitle():
+        first = first[0].lower() + first[1:]
+    what = f" ({first})" if first else ""
+    if lo == 0 and md.get("lo_open") and hi is None:
+        noun = {"m": "length", "s": "time", "-": "factor", "m/s": "speed", "Pa": "stress", "min": "time"}.get(
+            md.get("unit", ""), "number"
+        )
+        raise InputError(f"{where} = {value:g} must be a positive {noun}{f' in{unit}' if unit else ''}{what}.")
+    left = "" if lo is None else ("(" if md.get("lo_open") else "[") + f"{lo:g}"
+    right = "" if hi is None else f"{hi:g}" + (")" if md.get("hi_open") else "]")
+    if lo is not None and hi is not None:
+        allowed = f"in {left}, {right}"
+    elif lo is not None:
+        allowed = (">" if md.get("lo_open") else ">=") + f" {lo:g}"
+    else:
+        allowed = ("<" if md.get("hi_open") else "<=") + f" {hi:g}"
+    raise InputError(f"{where} = {value:g}{unit} is out of range: it must be {allowed}{unit}{what}.")
 
 
 def convert(value: Any, f: dataclasses.Field, where: str) -> Any:
