@@ -1,18 +1,14 @@
-"""Issue 5: the hub dies (scenes/make_hub_dies.py) - files, closed outward surfaces, cavity volume, billet."""
+"""Issue 5: the hub dies (warp_sph/tools/hub_dies.py) - files, closed outward surfaces, cavity volume, billet."""
 
 import json
 import math
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scenes"))
-
-import make_hub_dies as hub  # noqa: E402
-
-from warp_sph.particles import check_watertight, mesh_volume, points_inside_surface, read_surface  # noqa: E402
+import warp_sph.tools.hub_dies as hub
+from warp_sph.particles import check_watertight, mesh_volume, points_inside_surface, read_surface
 
 D = hub.DESIGN
 

@@ -101,6 +101,7 @@ def run(
     on_record: Callable[[Any, dict[str, float]], None] | None = None,
     on_step: Callable[[Any], None] | None = None,
     built: Built | None = None,
+    options: dict[str, Any] | None = None,
 ) -> tuple[Built, dict[str, np.ndarray]]:
     """Run a job with every output of ``warp-sph run``: history.csv, frames, checkpoints, summary.json.
 
@@ -117,6 +118,8 @@ def run(
         on_record: Called with the simulation and each history row.
         on_step: Called after every step.
         built: The job already built (:func:`warp_sph.job.build.build`), e.g. with a script's additions.
+        options: The solution-deciding options kept in the checkpoints and checked on ``resume`` (default: every
+            key of the job that decides the solution, :func:`physics`).
 
     Returns:
         The built job and the history columns.
@@ -128,7 +131,7 @@ def run(
     row = b.row if extra is None else (lambda s: {**b.row(s), **extra(s)})
     o = job.output
     out = Path(out)
-    opts = physics(job)
+    opts = physics(job) if options is None else options
     if resume:
         ckpt = out / "checkpoint.npz"
         if not ckpt.is_file():
@@ -237,10 +240,15 @@ def _float_values(argv: list[str]) -> list[str]:
     return out
 
 
-def parser(command: str = "run") -> argparse.ArgumentParser:
-    """Options of ``warp-sph run|check JOB.toml``: each replaces the file's value."""
-    p = argparse.ArgumentParser(prog=f"warp-sph {command}", description=f"{command} a forging job (docs/JOBS.md)")
-    p.add_argument("job", help="job file, e.g. scenes/plate_forging.toml")
+def parser(command: str = "run", job: str | Path | None = None, description: str = "") -> argparse.ArgumentParser:
+    """Options of ``warp-sph run|check JOB.toml``: each replaces the file's value. With ``job`` (a scene script's
+    own job file) the job file is an optional first argument defaulting to it."""
+    prog = f"warp-sph {command}" if job is None else None
+    p = argparse.ArgumentParser(prog=prog, description=description or f"{command} a forging job (docs/JOBS.md)")
+    if job is None:
+        p.add_argument("job", help="job file, e.g. scenes/plate_forging.toml")
+    else:
+        p.add_argument("--job", default=str(job), help="the job file")
     p.add_argument("--dx", type=float, help="particle spacing [m] (solver.dx)")
     p.add_argument("--device", help="Warp device: cpu or cuda:0 (solver.device)")
     p.add_argument("--time-scale", type=float, help="process speed-up factor (solver.time_scale)")
@@ -299,10 +307,11 @@ OVERRIDES = {
 }
 
 
-def job_from_args(args: argparse.Namespace) -> Job:
-    """The job file with the command line's values in place of its own (every one checked as a key of the file)."""
+def job_from_args(args: argparse.Namespace, settings: list[str] | None = None) -> Job:
+    """The job file with the command line's values in place of its own (every one checked as a key of the file);
+    ``settings`` (``KEY=VALUE``, a scene script's options) apply before ``--set``."""
     data = read_toml(args.job)
-    for s in args.set:
+    for s in [*(settings or []), *args.set]:
         apply_setting(data, s)
     for opt, dotted in OVERRIDES.items():
         v = getattr(args, opt, None)
@@ -325,6 +334,13 @@ def _guarded(f: Callable[[], int]) -> int:
     return scene_main(lambda argv: f())
 
 
+def output_folder(args: argparse.Namespace, job: Job) -> tuple[Path, bool]:
+    """The output folder and resume flag of the command line (``--resume DIR`` names the folder)."""
+    if isinstance(args.resume, str):
+        return Path(args.resume), True
+    return (Path(args.out) if args.out is not None else Path("results") / job.name), bool(args.resume)
+
+
 def run_main(argv: list[str] | None = None) -> int:
     """``warp-sph run JOB.toml [options]``: exit 0 done, 2 refused input, 3 unstable, 130 interrupted."""
     import warp as wp
@@ -334,14 +350,10 @@ def run_main(argv: list[str] | None = None) -> int:
 
     def go() -> int:
         job = job_from_args(args)
-        out = args.out
-        resume = args.resume
-        if isinstance(resume, str):
-            out, resume = Path(resume), True
-        out = Path(out) if out is not None else Path("results") / job.name
+        out, resume = output_folder(args, job)
         if args.end_time is not None and not args.end_time > 0:
             raise InputError(f"--end-time {args.end_time} must be a positive time in seconds.")
-        b, hist = run(job, out, end_time=args.end_time, resume=bool(resume), overwrite=args.overwrite, quiet=args.quiet)
+        b, hist = run(job, out, end_time=args.end_time, resume=resume, overwrite=args.overwrite, quiet=args.quiet)
         last = {k: float(v[-1]) for k, v in hist.items()}
         print(
             f"{job.name}: t = {last['time_s']:.4e} s after {int(last['step'])} steps; "

@@ -1,0 +1,1 @@
+"""Tools beside the solver: generators of die geometry (``python -m warp_sph.tools.hub_dies``)."""
