@@ -346,8 +346,9 @@ def build(job: Job, end_time: float | None = None) -> Built:
     plaws = [motion_law(p.motion, s.time_scale, f"prescribed '{p.name}' motion") for p in job.prescribed]
     if s.time_scale != 1.0 and not any(law.moving for law in laws + plaws):
         raise InputError(
-            f"solver.time_scale = {s.time_scale:g}: nothing moves at a prescribed speed in this job, so "
-            "there is no process to speed up; leave it at 1 and set end_time instead."
+            f"solver.time_scale = {s.time_scale:g}: nothing in this job moves at a prescribed speed (an impact, "
+            "say: its wave speeds and inertia are the physics), so there is no process to speed up; leave it at 1 "
+            "and set end_time instead."
         )
     dies = [make_die(d, law, dx) for d, law in zip(job.dies, laws, strict=True)]
     geometry: dict[str, Any] = {}
