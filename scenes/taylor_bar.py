@@ -1,14 +1,11 @@
 """Taylor bar impact: the job scenes/taylor_bar.toml with the bar's length and foot radius (docs/VALIDATION.md §6).
 
-The job (a copper bar, r0 = 3.2 mm, L0 = 32.4 mm, at 227 m/s against a ghost wall, 80 us) runs through the job
-layer, as ``warp-sph run`` does; this script adds the case's measures to history.csv (SI units, full bar):
-  length_m          largest minus smallest z of the particles (from the wall with the ghost wall) plus the distance
-                    c_L from the last particle layer to the free end at t = 0, so that it is exactly L0 at t = 0;
-  foot_radius_m     largest distance from the axis of the layer that started on z = 0, plus dx/2;
-  foot_radius_r0_m  the same with the offset c_R = r0 - max r at t = 0 instead (exactly r0 at t = 0);
-  total_energy_J    kinetic + stored elastic energy + plastic work; max_peeq; dt_s the time step;
-and OUT/taylor_history.png against the published final values, and PEEQ snapshots of the axial section.
-``--face wall`` is a rigid wall with lift-off (kinematic contact), ``--face fixed`` u_z = 0 held on the face layer.
+The job runs through the job layer, as ``warp-sph run`` does; this script adds to history.csv (SI units, full bar)
+length_m (largest minus smallest z, plus the gap c_L from the last layer to the free end at t = 0: exactly L0 at
+t = 0), foot_radius_m (largest distance from the axis of the layer that started on z = 0, plus dx/2),
+foot_radius_r0_m (the same plus c_R = r0 - max r at t = 0), total_energy_J, max_peeq and dt_s; and
+OUT/taylor_history.png against the published final values, and PEEQ snapshots of the axial section.
+``--face wall``: a rigid wall with lift-off (kinematic contact); ``--face fixed``: u_z = 0 held on the face layer.
 
     python scenes/taylor_bar.py --out results/taylor
 """
@@ -82,17 +79,12 @@ def build(args):
     sim.taylor = {"foot": foot, "c_length": c_length, "c_radius": c_radius, "dx": dx}
 
     def extra(s: ws.Simulation) -> dict[str, float]:
-        x = s.positions()
+        x, e = s.positions(), s.energies()
         r = float(np.hypot(x[foot, 0], x[foot, 1]).max())
-        e = s.energies()
-        return {
-            "length_m": float(x[:, 2].max() - (0.0 if ghost else x[:, 2].min())) + c_length,
-            "foot_radius_m": r + 0.5 * dx,
-            "foot_radius_r0_m": r + c_radius,
-            "total_energy_J": 4.0 * (e["kinetic"] + e["elastic"] + e["plastic"]),
-            "max_peeq": float(s.fields()["peeq"].max()),
-            "dt_s": s.info.dt,
-        }
+        return {"length_m": float(x[:, 2].max() - (0.0 if ghost else x[:, 2].min())) + c_length,
+                "foot_radius_m": r + 0.5 * dx, "foot_radius_r0_m": r + c_radius,
+                "total_energy_J": 4.0 * (e["kinetic"] + e["elastic"] + e["plastic"]),
+                "max_peeq": float(s.fields()["peeq"].max()), "dt_s": s.info.dt}  # fmt: skip
 
     return b, job, extra
 
@@ -163,47 +155,21 @@ def main(argv: list[str] | None = None) -> int:
     b, job, extra = build(args)
     out, resume = jobs.output_folder(args, job)
     opts = {k: v for k, v in physics_options(args).items() if k not in ("overwrite", "no_snapshots")}
-    _, hist = jobs.run(
-        job,
-        out,
-        resume=resume,
-        overwrite=args.overwrite,
-        quiet=args.quiet,
-        extra=extra,
-        extra_columns=EXTRA,
-        built=b,
-        options=opts,
-        summary={"face": args.face},
-    )
+    _, hist = jobs.run(job, out, resume=resume, overwrite=args.overwrite, quiet=args.quiet, extra=extra,
+                       extra_columns=EXTRA, built=b, options=opts, summary={"face": args.face})  # fmt: skip
     ke0, total, peeq = initial_kinetic_energy(args.speed), hist["total_energy_J"], float(hist["max_peeq"][-1])
     summary = json.loads((out / "summary.json").read_text())
     last = {k: float(v[-1]) for k, v in hist.items()}
-    summary.update(
-        {
-            "final_length_m": last["length_m"],
-            "final_foot_radius_m": last["foot_radius_m"],
-            "max_peeq": peeq,
-            "final_total_over_initial": last["total_energy_J"] / ke0,
-            "published": read_published(),
-        }
-    )
+    summary.update({"final_length_m": last["length_m"], "final_foot_radius_m": last["foot_radius_m"],
+                    "max_peeq": peeq, "final_total_over_initial": last["total_energy_J"] / ke0,
+                    "published": read_published()})  # fmt: skip
     write_json(out / "summary.json", summary)
     plot(hist, out / "taylor_history.png")
     if not args.no_snapshots and job.output.frames > 0:
         try:
             for t in SNAPSHOT_TIMES:
-                render(
-                    out,
-                    "peeq",
-                    time=t,
-                    out=out / f"snapshot_peeq_{1e6 * t:.0f}us.png",
-                    mirror="xy",
-                    view="xz",
-                    section="y",
-                    dies=False,
-                    window=(700, 700),
-                    clim=(0.0, peeq),
-                )
+                render(out, "peeq", time=t, out=out / f"snapshot_peeq_{1e6 * t:.0f}us.png", mirror="xy", view="xz",
+                       section="y", dies=False, window=(700, 700), clim=(0.0, peeq))  # fmt: skip
         except Exception as exc:  # rendering is optional (no OpenGL context, no pyvista): say so, keep the run
             sys.stderr.write(f"warning: PEEQ snapshots not rendered ({exc!r}); use --no-snapshots to skip them.\n")
     print(
