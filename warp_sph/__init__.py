@@ -2,6 +2,7 @@
 
 from warp_sph import dies
 from warp_sph.errors import InputError, SimulationError
+from warp_sph.job import Job  # noqa: E402  (after Simulation: the job layer builds on it)
 from warp_sph.material import Material
 from warp_sph.particles import AxialGrading, Body, SymmetryPlane, box, cylinder, from_surface
 from warp_sph.scene import PrescribedVelocity, Scene
@@ -14,6 +15,7 @@ __all__ = [
     "AxialGrading",
     "Body",
     "InputError",
+    "Job",
     "Material",
     "PrescribedVelocity",
     "Scene",
