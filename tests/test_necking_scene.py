@@ -10,26 +10,19 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scenes"))
 
 import necking_bar  # noqa: E402
 
+from warp_sph.job import run  # noqa: E402
+
+
+def _run(argv: list[str], out: Path):
+    """The necking scene's job with the script's options ``argv`` and its measures, run into ``out``."""
+    b, job, extra = necking_bar.build(necking_bar.parser().parse_args([*argv, "--out", str(out), "--quiet"]))
+    _, hist = run(job, out, built=b, extra=extra, extra_columns=necking_bar.EXTRA, quiet=True)
+    return b.sim, hist
+
 
 def test_coarse_necking_bar_necks_at_the_mid_plane(tmp_path):
     dx = 1.6e-3  # 4 particles across the radius
-    args = necking_bar.parser().parse_args(
-        [
-            "--dx",
-            str(dx),
-            "--time-scale",
-            "10",
-            "--stroke",
-            "4.5e-3",
-            "--out",
-            str(tmp_path),
-            "--frames",
-            "2",
-            "--quiet",
-        ]
-    )
-    sim, end_time, row = necking_bar.build(args)
-    hist = necking_bar.run_scene(sim, tmp_path, end_time, row, necking_bar.COLUMNS, frames=2, quiet=True)
+    sim, hist = _run(["--dx", str(dx), "--time-scale", "10", "--stroke", "4.5e-3", "--frames", "2"], tmp_path)
     z, r = necking_bar.radius_profile(sim)
     z_ref = np.unique(sim.scene.body.positions[:, 2])[: len(z)]  # layer heights before deformation
     k = int(np.argmin(r))
@@ -37,9 +30,9 @@ def test_coarse_necking_bar_necks_at_the_mid_plane(tmp_path):
     r_mid, r_end = r[0] / necking_bar.R0, r[-1] / necking_bar.R0
     assert r_mid < 0.85 and r_end > 0.9, f"no neck: r/r0 = {r_mid:.3f} at the middle, {r_end:.3f} near the end"
     # the force passed its maximum (about 77 kN, VALIDATION.md §A) and is falling as the neck grows
-    peak = hist["force"].max()
+    peak = hist["force_N"].max()
     assert 70e3 < peak < 85e3, f"peak force {peak / 1e3:.1f} kN"
-    assert hist["force"][-1] < 0.95 * peak
+    assert hist["force_N"][-1] < 0.95 * peak
     assert (tmp_path / "history.csv").exists() and (tmp_path / "particles.pvd").exists()
 
 
@@ -65,15 +58,12 @@ def test_graded_bar_matches_the_uniform_one_before_the_neck(tmp_path):
     # displacement, on half the time step; the neck itself is where the grading pays (docs/VALIDATION.md section 3)
     out = {}
     for name, extra in (("uniform", []), ("graded", ["--midplane-refinement", "0.5", "--refined-length", "3.2e-3"])):
-        argv = ["--dx", "1.6e-3", "--time-scale", "10", "--end-time", "2e-4", "--out", str(tmp_path / name), "--frames",
-                "0", "--quiet", *extra]  # fmt: skip
-        sim, end_time, row = necking_bar.build(necking_bar.parser().parse_args(argv))
-        columns = necking_bar.COLUMNS
-        out[name] = necking_bar.run_scene(sim, tmp_path / name, end_time, row, columns, frames=0, quiet=True)
+        argv = ["--dx", "1.6e-3", "--time-scale", "10", "--end-time", "2e-4", "--frames", "0", *extra]
+        out[name] = _run(argv, tmp_path / name)[1]
     u, g = out["uniform"], out["graded"]
-    assert abs(g["end_displacement"][-1] - 1.3e-3) < 1e-5
-    assert abs(g["neck_radius"][-1] / u["neck_radius"][-1] - 1) < 3e-3
-    assert abs(g["force"][-1] / u["force"][-1] - 1) < 1e-2
+    assert abs(g["end_displacement_m"][-1] - 1.3e-3) < 1e-5
+    assert abs(g["neck_radius_m"][-1] / u["neck_radius_m"][-1] - 1) < 3e-3
+    assert abs(g["force_N"][-1] / u["force_N"][-1] - 1) < 1e-2
     assert 1.8 < g["step"][-1] / u["step"][-1] < 2.2  # the time step follows the finest layers
     assert abs(g["energy_balance_error"][-1]) < 1e-2
 
@@ -151,6 +141,6 @@ def test_compare_reports_the_largest_relative_difference_at_common_steps(tmp_pat
     necking_study.compare(argparse.Namespace(pairs=[a, b, a, c], out=out))
     rows = list(csv.DictReader((out / "necking_devices.csv").open()))
     assert rows[0]["rows_compared"] == "11" and rows[0]["last_step"] == "1000"
-    assert abs(float(rows[0]["max_rel_diff_neck_radius"]) - 3e-9 / 6e-3) < 1e-15
-    assert float(rows[0]["max_rel_diff_force"]) == 0.0
+    assert abs(float(rows[0]["max_rel_diff_neck_radius_m"]) - 3e-9 / 6e-3) < 1e-15
+    assert float(rows[0]["max_rel_diff_force_N"]) == 0.0
     assert all(float(rows[1][k]) == 0.0 for k in rows[1] if k.startswith("max_rel_diff"))

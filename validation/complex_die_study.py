@@ -31,6 +31,7 @@ sys.path.insert(0, str(ROOT))
 
 import complex_die_forging as cd  # noqa: E402
 
+from warp_sph.columns import with_units  # noqa: E402
 from warp_sph.io import read_history, run_wall_s  # noqa: E402
 
 RUN_NAME = re.compile(r"dx(\d+)um(?:_(\w+))?")  # a run folder: spacing in micrometres, optional variant tag
@@ -57,7 +58,7 @@ def run(args: argparse.Namespace) -> None:
 
 def _at(h: dict[str, np.ndarray], key: str, s: float, scale: float = 1.0) -> float:
     """``key`` x scale at stroke s [m], NaN where the run did not get there."""
-    st = h["stroke"]
+    st = h["stroke_m"]
     return float(np.interp(s, st, h[key])) * scale if st[-1] >= s * (1 - 1e-4) else math.nan
 
 
@@ -68,7 +69,7 @@ def table(args: argparse.Namespace) -> None:
                   key=lambda p: (-int(RUN_NAME.fullmatch(p.name)[1]), p.name))  # fmt: skip
     rows, curves = [], []
     for d in runs:
-        h = read_history(d / "history.csv")
+        h = with_units(read_history(d / "history.csv"))
         um, tag = RUN_NAME.fullmatch(d.name).groups()
         dx = 1e-6 * int(um)
         row: dict[str, object] = {"case": d.name, "dx_mm": 1e3 * dx}
@@ -78,22 +79,22 @@ def table(args: argparse.Namespace) -> None:
             row.update({"particles": s.get("particles"), "steps": s.get("steps"),
                         "wall_s": round(run_wall_s(s), 1), "device": s.get("device"), "status": s.get("status"),
                         "time_scale": s.get("time_scale"), "mu": s.get("mu")})  # fmt: skip
-        row["final_stroke_mm"] = 1e3 * float(h["stroke"][-1])
+        row["final_stroke_mm"] = 1e3 * float(h["stroke_m"][-1])
         for s_mm, s in zip((f"{1e3 * v:.2f}" for v in STROKES), STROKES, strict=True):
             row[f"force_MN_at_{s_mm}mm"] = _at(h, "die_force", s, 1e-6)
         for s_mm, s in zip((f"{1e3 * v:.2f}" for v in STROKES), STROKES, strict=True):
             row[f"fill_at_{s_mm}mm"] = _at(h, "fill_fraction", s)
-        row["final_flash_mm3"] = 1e9 * float(h["flash_volume"][-1])
-        row["final_fill_fraction"] = float(h["fill_fraction"][-1])
+        row["final_flash_mm3"] = 1e9 * float(h["flash_hub_m3"][-1])
+        row["final_fill_fraction"] = float(h["fill_hub"][-1])
         row["min_neighbours"] = float(np.nanmin(h["min_neighbours"]))
         row["max_cond_L"] = float(np.nanmax(h["max_cond_L"]))
-        row["min_spacing_over_dx"] = float(np.nanmin(h["min_spacing"]) / dx)
-        row["max_penetration_over_dx"] = float(h["max_penetration"].max() / dx)
+        row["min_spacing_over_dx"] = float(np.nanmin(h["min_spacing_m"]) / dx)
+        row["max_penetration_over_dx"] = float(h["max_penetration_m"].max() / dx)
         row["final_energy_balance_error"] = float(h["energy_balance_error"][-1])
         touched = h["top_contacts"] > 0
-        after = h["stroke"] > (h["stroke"][np.argmax(touched)] + 1e-3 if touched.any() else np.inf)
+        after = h["stroke_m"] > (h["stroke_m"][np.argmax(touched)] + 1e-3 if touched.any() else np.inf)
         row["max_ke_over_ie_after_contact"] = float(h["ke_over_ie"][after].max()) if after.any() else math.nan
-        row["max_volume_change"] = float(np.abs(h["total_volume"] / h["total_volume"][0] - 1).max())
+        row["max_volume_change"] = float(np.abs(h["total_volume_m3"] / h["total_volume_m3"][0] - 1).max())
         rows.append(row)
         curves.append((f"dx = {1e3 * dx:g} mm" + (f" ({tag.replace('_', ' ')})" if tag else ""), dx, h))
     if not rows:
@@ -112,11 +113,11 @@ def table(args: argparse.Namespace) -> None:
     fig, (a1, a4, a2) = plt.subplots(1, 3, figsize=(15, 4.2))
     a3 = a2.twinx()
     for k, (name, _, h) in enumerate(curves):
-        s = 1e3 * h["stroke"]
-        a1.plot(s, 1e-6 * h["die_force"], f"C{k}-", label=name)
-        a4.semilogy(s, 1e-6 * h["die_force"], f"C{k}-", label=name)
-        a2.plot(s, h["fill_fraction"], f"C{k}-", label=f"fill, {name}")
-        a3.plot(s, 1e9 * h["flash_volume"], f"C{k}--", label=f"flash, {name}")
+        s = 1e3 * h["stroke_m"]
+        a1.plot(s, 1e-6 * h["force_top_N"], f"C{k}-", label=name)
+        a4.semilogy(s, 1e-6 * h["force_top_N"], f"C{k}-", label=name)
+        a2.plot(s, h["fill_hub"], f"C{k}-", label=f"fill, {name}")
+        a3.plot(s, 1e9 * h["flash_hub_m3"], f"C{k}--", label=f"flash, {name}")
     for s in STROKES:
         a1.axvline(1e3 * s, color="0.8", lw=0.6)
     a1.set_xlabel("stroke [mm]")

@@ -36,6 +36,7 @@ sys.path.insert(0, str(ROOT))
 
 import necking_bar  # noqa: E402
 
+from warp_sph.columns import with_units  # noqa: E402
 from warp_sph.io import read_history, run_wall_s  # noqa: E402
 
 U_MM = (2.0, 4.0, 5.0, 6.0, 7.0)
@@ -115,8 +116,8 @@ def table(args: argparse.Namespace) -> None:
             runs[p] = (ts, int(m.group(1)), float(m.group(3) or 1.0), m.group(4) or "")
     key = lambda kv: (kv[1][3], -(kv[1][0] or 0), -kv[1][2], kv[1][1])  # noqa: E731
     for d, (ts, n, ratio, tag) in sorted(runs.items(), key=key):
-        h = read_history(d / "history.csv")
-        u, r, f = 1e3 * h["end_displacement"], h["neck_radius"] / necking_bar.R0, 1e-3 * h["force"]
+        h = with_units(read_history(d / "history.csv"))
+        u, r, f = 1e3 * h["end_displacement_m"], h["neck_radius_m"] / necking_bar.R0, 1e-3 * h["force_N"]
         extra = {"dx_mm": 1e3 * necking_bar.R0 / n, "particles_across_radius": n, "time_scale": ts,
                  "midplane_refinement": ratio, "layers_per_r0_at_midplane": round(n / ratio, 3)}  # fmt: skip
         summary = d / "summary.json"
@@ -126,15 +127,15 @@ def table(args: argparse.Namespace) -> None:
             s = json.loads(summary.read_text())
             extra.update({"particles": s.get("particles"), "wall_s": round(run_wall_s(s), 1),
                           "device": s.get("device"), "status": s.get("status")})  # fmt: skip
-        if "neck_radius_stretch" in h:  # the section on the mid-plane from the axial stretch (scene since session 5)
-            rs = h["neck_radius_stretch"] / necking_bar.R0
+        if "neck_radius_stretch_m" in h:  # the section on the mid-plane from the axial stretch (scene since session 5)
+            rs = h["neck_radius_stretch_m"] / necking_bar.R0
             for U in (6.0, 7.0):
                 if u[-1] >= U - 1e-9:
                     extra[f"r_over_r0_stretch_at_{U:g}mm"] = float(np.interp(U, u, rs))
-        if "numerical_dissipation" in h:  # the upwind terms' share of the plastic work put in over each millimetre
+        if "numerical_dissipation_J" in h:  # the upwind terms' share of the plastic work put in over each millimetre
             for a, b in ((4.0, 5.0), (5.0, 6.0), (6.0, 7.0)):
                 if u[-1] >= b - 5e-3:  # a history thinned to every n-th row may stop a few um short of 7 mm
-                    dn, dw = (np.interp([a, b], u, h[k]) for k in ("numerical_dissipation", "plastic_work"))
+                    dn, dw = (np.interp([a, b], u, h[k]) for k in ("numerical_dissipation_J", "plastic_work_J"))
                     extra[f"upwind_over_plastic_work_{a:g}_{b:g}mm"] = float((dn[1] - dn[0]) / (dw[1] - dw[0]))
         for U in (6.0, 6.5, 7.0):  # the force against FE's as the neck thins (a thinned history may stop um short)
             if u[-1] >= U - 5e-3:
@@ -187,7 +188,7 @@ def table(args: argparse.Namespace) -> None:
         print(c)
 
 
-COMPARED = ("time", "end_displacement", "neck_radius", "force", "plastic_work", "kinetic_energy")
+COMPARED = ("time_s", "end_displacement_m", "neck_radius_m", "force_N", "plastic_work_J", "kinetic_energy_J")
 
 
 def compare(args: argparse.Namespace) -> None:
@@ -201,12 +202,12 @@ def compare(args: argparse.Namespace) -> None:
         raise SystemExit("compare: no such history file: " + ", ".join(missing))
     rows = []
     for a, b in zip(args.pairs[::2], args.pairs[1::2], strict=True):
-        ha, hb = read_history(a), read_history(b)
+        ha, hb = with_units(read_history(a)), with_units(read_history(b))
         common, ia, ib = np.intersect1d(ha["step"], hb["step"], return_indices=True)
         if common.size == 0:
             raise SystemExit(f"compare: {a} and {b} have no step in common")
         row = {"a": Path(a).name, "b": Path(b).name, "rows_compared": int(common.size), "last_step": int(common[-1]),
-               "end_displacement_mm_at_last": 1e3 * float(ha["end_displacement"][ia[-1]])}  # fmt: skip
+               "end_displacement_mm_at_last": 1e3 * float(ha["end_displacement_m"][ia[-1]])}  # fmt: skip
         for c in COMPARED:
             scale = float(np.max(np.abs(ha[c][ia]))) or 1.0
             row[f"max_rel_diff_{c}"] = float(np.max(np.abs(ha[c][ia] - hb[c][ib]))) / scale

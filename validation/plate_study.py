@@ -26,6 +26,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from warp_sph.columns import with_units  # noqa: E402
 from warp_sph.io import read_history, read_reference_csv, run_wall_s  # noqa: E402
 
 REFERENCE = ROOT / "scenes" / "reference" / "plate_slab.csv"
@@ -52,11 +53,11 @@ def window_mean(s_mm: np.ndarray, f: np.ndarray, at: float) -> float:
 
 def analyse(run: Path, ref: dict[str, np.ndarray]) -> dict[str, object]:
     """One row of the table for the run in ``run``."""
-    h = read_history(run / "history.csv")
+    h = with_units(read_history(run / "history.csv"))
     s = json.loads((run / "summary.json").read_text())
     mu, m = float(s.get("mu", 0.0)), float(s.get("friction_factor", 0.0))
     col = reference_column(mu, m)
-    s_mm, f_mn = 1e3 * h["stroke"], 1e-6 * h["die_force"]
+    s_mm, f_mn = 1e3 * h["stroke_m"], 1e-6 * h["force_top_N"]
     f_ref = np.interp(s_mm, ref["stroke_mm"], ref[col])
     row: dict[str, object] = {
         "run": run.name,
@@ -78,15 +79,15 @@ def analyse(run: Path, ref: dict[str, np.ndarray]) -> dict[str, object]:
         row[f"err_{at:g}mm_pct"] = 100 * (window_mean(s_mm, f_mn, at) / window_mean(s_mm, f_ref, at) - 1)
     means = [window_mean(s_mm, f_mn, a) / window_mean(s_mm, f_ref, a) - 1 for a in np.arange(1.5, s_mm[-1] - 0.5, 0.5)]
     row["max_abs_err_1mm_mean_pct"] = 100 * float(np.nanmax(np.abs(means))) if means else float("nan")
-    w = float(h["external_work"][-1])
+    w = float(h["external_work_J"][-1])
     row.update(
         bulge_max_radius_mm=1e3 * s.get("final_bulge_max_radius_m", float("nan")),
         face_radius_mm=1e3 * s.get("final_face_radius_m", float("nan")),
         checkerboard_index=s.get("pressure_checkerboard_index"),
         max_ke_over_ie_after_5pct=s.get("max_ke_over_ie_after_5pct_stroke"),
         energy_balance_error_pct=100 * float(h["energy_balance_error"][-1]),  # the history's is relative
-        friction_share_pct=100 * float(h["contact_dissipation"][-1]) / w if w else float("nan"),
-        upwind_share_pct=100 * float(h["numerical_dissipation"][-1]) / w if w else float("nan"),
+        friction_share_pct=100 * float(h["contact_dissipation_J"][-1]) / w if w else float("nan"),
+        upwind_share_pct=100 * float(h["numerical_dissipation_J"][-1]) / w if w else float("nan"),
         particles=s["particles"],
         steps=s["steps"],
         wall_s=run_wall_s(s),
@@ -113,8 +114,8 @@ def plot(runs: list[tuple[dict[str, object], dict[str, np.ndarray]]], ref: dict[
                 lab = f"dx {r['dx_mm']:g} mm, ts {r['time_scale']:g} ({r['device']})"
                 if str(r["run"]).endswith("_before_cap"):  # a run of session 4 before the friction cap at k
                     lab += ", no cap at k"
-                ax.plot(1e3 * h["stroke"], 1e-6 * h["die_force"], lw=1.2, label=lab)
-        top = max(1e-6 * h["die_force"].max() for r, h in runs if r["reference"] == law)
+                ax.plot(1e3 * h["stroke_m"], 1e-6 * h["force_top_N"], lw=1.2, label=lab)
+        top = max(1e-6 * h["force_top_N"].max() for r, h in runs if r["reference"] == law)
         ax.set_ylim(0, 1.15 * max(top, ref[law][-1]))
         ax.set_xlabel("stroke [mm]")
         ax.set_ylabel("die force, full disc [MN]")
@@ -135,7 +136,7 @@ def main(argv: list[str] | None = None) -> int:
         if not (r / "history.csv").is_file() or not (r / "summary.json").is_file():
             p.error(f"'{r}' holds no history.csv and summary.json of a plate run")
     ref = read_reference_csv(REFERENCE)
-    runs = [(analyse(r, ref), read_history(r / "history.csv")) for r in args.runs]
+    runs = [(analyse(r, ref), with_units(read_history(r / "history.csv"))) for r in args.runs]
     args.out.parent.mkdir(parents=True, exist_ok=True)
     with open(args.out.with_suffix(".csv"), "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(runs[0][0]))

@@ -28,6 +28,7 @@ sys.path.insert(0, str(ROOT))
 
 import taylor_bar  # noqa: E402
 
+from warp_sph.columns import with_units  # noqa: E402
 from warp_sph.io import read_history, run_wall_s  # noqa: E402
 
 # the reference of the error columns: converged radius (Foulk et al. 2021 via Mota), finest length (Mota)
@@ -64,29 +65,29 @@ def run_row(d: Path) -> tuple[dict, dict[str, np.ndarray]] | None:
     """The table row and the history of one run folder OUT/n<N>, or None when it has no history yet."""
     if not (d / "history.csv").exists():
         return None
-    h = read_history(d / "history.csv")
+    h = with_units(read_history(d / "history.csv"))
     n = int(d.name[1:])
     ke0 = taylor_bar.initial_kinetic_energy()
-    length, radius = 1e3 * h["length"][-1], 1e3 * h["foot_radius"][-1]
+    length, radius = 1e3 * h["length_m"][-1], 1e3 * h["foot_radius_m"][-1]
     row = {
         "case": f"warp-sph r0/{n}",
         "particles_across_radius": n,
         "dx_mm": 1e3 * taylor_bar.R0 / n,
-        "time_us": 1e6 * h["time"][-1],
+        "time_us": 1e6 * h["time_s"][-1],
         "final_length_mm": length,
         "final_foot_radius_mm": radius,
-        "foot_radius_r0_offset_mm": 1e3 * h["foot_radius_r0"][-1],
+        "foot_radius_r0_offset_mm": 1e3 * h["foot_radius_r0_m"][-1],
         "foot_radius_centre_mm": radius - 0.5e3 * taylor_bar.R0 / n,
         "max_peeq": float(h["max_peeq"][-1]),
         "length_error": (length - REFERENCE_LENGTH_MM) / REFERENCE_LENGTH_MM,
         "radius_error": (radius - REFERENCE_RADIUS_MM) / REFERENCE_RADIUS_MM,
-        "kinetic_energy_J": float(h["kinetic_energy"][-1]),
-        "internal_energy_J": float(h["internal_energy"][-1]),
-        "plastic_work_J": float(h["plastic_work"][-1]),
-        "total_over_KE0": float(h["total_energy"][-1] / ke0),
-        "max_total_over_KE0": float(h["total_energy"].max() / ke0),
-        "contact_dissipation_over_KE0": float(h["contact_dissipation"][-1] / ke0),
-        "numerical_dissipation_over_KE0": float(h["numerical_dissipation"][-1] / ke0),
+        "kinetic_energy_J": float(h["kinetic_energy_J"][-1]),
+        "internal_energy_J": float(h["internal_energy_J"][-1]),
+        "plastic_work_J": float(h["plastic_work_J"][-1]),
+        "total_over_KE0": float(h["total_energy_J"][-1] / ke0),
+        "max_total_over_KE0": float(h["total_energy_J"].max() / ke0),
+        "contact_dissipation_over_KE0": float(h["contact_dissipation_J"][-1] / ke0),
+        "numerical_dissipation_over_KE0": float(h["numerical_dissipation_J"][-1] / ke0),
     }
     row = {k: float(v) if isinstance(v, np.floating) else v for k, v in row.items()}
     summary = d / "summary.json"
@@ -121,12 +122,12 @@ def table(args: argparse.Namespace) -> None:
     fig, (a1, a2, a3) = plt.subplots(1, 3, figsize=(16, 4.2))
     ke0 = taylor_bar.initial_kinetic_energy()
     for k, (n, h) in enumerate(curves):
-        t, c = 1e6 * h["time"], f"C{k}"
-        a1.plot(t, 1e3 * h["length"], c, label=f"warp-sph, {n} particles across r0")
-        a2.plot(t, 1e3 * h["foot_radius"], c, label=f"warp-sph, {n} across r0")
-        a3.plot(t, h["kinetic_energy"] / ke0, c + "-", label=f"{n}: kinetic")
-        a3.plot(t, h["plastic_work"] / ke0, c + "--", label=f"{n}: plastic work")
-        a3.plot(t, h["numerical_dissipation"] / ke0, c + ":", label=f"{n}: upwind dissipation")
+        t, c = 1e6 * h["time_s"], f"C{k}"
+        a1.plot(t, 1e3 * h["length_m"], c, label=f"warp-sph, {n} particles across r0")
+        a2.plot(t, 1e3 * h["foot_radius_m"], c, label=f"warp-sph, {n} across r0")
+        a3.plot(t, h["kinetic_energy_J"] / ke0, c + "-", label=f"{n}: kinetic")
+        a3.plot(t, h["plastic_work_J"] / ke0, c + "--", label=f"{n}: plastic work")
+        a3.plot(t, h["numerical_dissipation_J"] / ke0, c + ":", label=f"{n}: upwind dissipation")
     taylor_bar.finish_axes(a1, a2, "radius of the impact face [mm] (max r + dx/2)")
     a3.set_xlabel("time [us]")
     a3.set_ylabel("energy of the full bar / initial kinetic energy")
