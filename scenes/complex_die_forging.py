@@ -141,8 +141,8 @@ def plot(hist: dict[str, np.ndarray], path: Path, cavity: str | None) -> None:
     plt.close(fig)
 
 
-def main(argv: list[str] | None = None) -> int:
-    args = parser().parse_args(jobs._float_values(list(sys.argv[1:] if argv is None else argv)))
+def run(args):
+    """Build and run the job with the script's outputs; returns the built job, the job and the history."""
     b, job, extra = build(args)
     out, resume = jobs.output_folder(args, job)
     law, stroke = b.laws["top"], job.dies[1].motion.stroke
@@ -166,6 +166,13 @@ def main(argv: list[str] | None = None) -> int:
             die_sections.snapshots(out, list(b.sim.scene.dies))
         except Exception as exc:  # rendering is optional (no OpenGL context, no pyvista): say so, keep the run
             sys.stderr.write(f"warning: snapshots not rendered ({exc!r}); use --no-snapshots to skip them.\n")
+    return b, job, hist
+
+
+def main(argv: list[str] | None = None) -> int:
+    b, job, hist = run(parser().parse_args(jobs._float_values(list(sys.argv[1:] if argv is None else argv))))
+    cavity = job.cavities[0].name if job.cavities and job.monitors else None
+    last = {k: float(v[-1]) for k, v in hist.items()}
     fill = f", fill {last[f'fill_{cavity}']:.4f}, flash {1e9 * last[f'flash_{cavity}_m3']:.0f} mm^3" if cavity else ""  # noqa: E501
     depth = 1e3 * hist["max_penetration_m"].max()
     print(f"stroke {1e3 * last['stroke_m']:.3f} mm: die force {1e-6 * last['force_top_N']:.3f} MN{fill}, max "

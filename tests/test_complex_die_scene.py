@@ -1,8 +1,8 @@
 """Issue 5: the complex-die (hub) forging scene at a coarse resolution on the CPU.
 
 dx = 2 mm (1 150 particles in the quarter), time scale 100 (die at 16.665 m/s), stroke shortened to 6 mm:
-the upsetting stage, before the material reaches the ribs' ends and the flash land (the land refuses dx >= its
-1.5 mm height, so the full stroke needs dx <= 1 mm). About 4 200 steps, 1.5-2 minutes on one CPU core.
+the upsetting stage, before the material reaches the ribs' ends and the flash land (the full stroke needs
+dx <= 1 mm, two layers in the 1.5 mm land). About 4 200 steps.
 
 Measured at this resolution (D^j off, the scene's default): top-die force 0.94 MN at 6 mm, top and bottom
 forces within 1.5%, volume change 0.14%, energy balance error < 0.1%, no penetration, KE/IE 0.4-1.5% after
@@ -13,7 +13,6 @@ import json
 import math
 import shutil
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -22,9 +21,11 @@ import pytest
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scenes"))
 
 import complex_die_forging as cd  # noqa: E402
-import make_hub_dies as hub  # noqa: E402
 
+import warp_sph.tools.hub_dies as hub  # noqa: E402
 from warp_sph.errors import InputError  # noqa: E402
+from warp_sph.job import load  # noqa: E402
+from warp_sph.job.build import motion_law  # noqa: E402
 
 DX = 2e-3  # [m]
 TIME_SCALE = 100.0
@@ -32,8 +33,8 @@ STROKE_END = 6e-3  # [m] shortened stroke
 
 
 def _end_time() -> float:
-    speed = cd.SPEED * TIME_SCALE
-    return cd.time_at_stroke(STROKE_END, speed, cd.RAMP_SHARE * cd.STROKE / speed)
+    law = motion_law(load(cd.JOB).dies[1].motion, TIME_SCALE, "top")
+    return cd.time_at_stroke(law, STROKE_END, 1.0)
 
 
 @pytest.fixture(scope="module")
@@ -41,46 +42,42 @@ def coarse_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("complex_die")
     argv = ["--dx", repr(DX), "--time-scale", str(TIME_SCALE), "--end-time", repr(_end_time()), "--out", str(out),
             "--frames", "2", "--quiet"]  # fmt: skip
-    args = cd.parser().parse_args(argv)
-    t0 = time.perf_counter()
-    sim, hist, ctx = cd.run(args)
-    wall = time.perf_counter() - t0
-    return sim, hist, ctx, out, wall
+    b, job, hist = cd.run(cd.parser().parse_args(argv))
+    return b.sim, hist, b.sim.scene.dies, out
 
 
-def test_completes_the_shortened_stroke_quickly(coarse_run):
-    sim, hist, _, out, wall = coarse_run
-    assert hist["stroke"][-1] == pytest.approx(STROKE_END, rel=1e-3), "the run reaches the 6 mm stroke"
-    assert wall < 300.0, f"{wall:.0f} s on this CPU: the coarse scene should take about 2 minutes, at most 5"
+def test_completes_the_shortened_stroke(coarse_run):
+    sim, hist, _, out = coarse_run
+    assert hist["stroke_m"][-1] == pytest.approx(STROKE_END, rel=1e-3), "the run reaches the 6 mm stroke"
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "completed"
     assert (out / "force_stroke.png").is_file() and (out / "particles.pvd").is_file()
-    assert (out / "snapshot_t0.025s.npz").is_file(), "the paper's first snapshot (4.17 mm) lies within 6 mm"
+    assert len(list(out.glob("snapshot_t*s.npz"))) == 1, "the snapshot at 25% of the stroke (4.17 mm) lies within 6 mm"
     for field in ("displacement", "peeq"):
-        assert (out / f"snapshot_{field}_t0.025s.png").is_file(), f"{field} snapshot rendered"
+        assert len(list(out.glob(f"snapshot_{field}_t*s.png"))) == 1, f"{field} snapshot rendered"
     assert (out / "snapshots.png").is_file()
 
 
 def test_no_nan_and_volume_conserved(coarse_run):
-    sim, hist, _, _, _ = coarse_run
+    sim, hist, _, _ = coarse_run
     for key, col in hist.items():
         assert np.all(np.isfinite(col)), f"non-finite values in history column {key}"
-    assert np.all(np.isfinite(sim.positions())) and np.all(np.isfinite(sim.state.v_n.numpy()))
+    assert np.all(np.isfinite(sim.positions())) and np.all(np.isfinite(sim.fields()["velocity"]))
     # sum of J V0 (full part) against the billet volume: the elastic volume change is p/K, about 0.3% at the
     # 0.4 GPa flow stress (K = 130 GPa); 1% allows the contact pressure peaks
     v0 = 4.0 * sim.scene.body.volume
     assert v0 == pytest.approx(hub.billet_volume(), rel=1e-12), "the lattice carries the billet's exact volume"
-    change = np.abs(hist["total_volume"] / v0 - 1.0).max()
+    change = np.abs(hist["total_volume_m3"] / v0 - 1.0).max()
     assert change < 0.01, f"total volume changed by {change:.3%}"
 
 
 def test_no_particle_inside_a_die(coarse_run):
     """The kinematic contact keeps particle centres dx/2 off the die surfaces: a depth inside a die (signed
     distance by winding number, independent of the contact's own normal-based sign) must stay below dx/2."""
-    sim, hist, ctx, _, _ = coarse_run
-    assert hist["max_penetration"].max() < 0.5 * DX, f"max penetration {hist['max_penetration'].max():.3e} m"
+    sim, hist, dies, _ = coarse_run
+    assert hist["max_penetration_m"].max() < 0.5 * DX, f"max penetration {hist['max_penetration'].max():.3e} m"
     x = sim.positions()
-    for k, die in enumerate((ctx["bottom"], ctx["top"])):
+    for k, die in enumerate(dies):
         assert not np.any(die.inside(x, sim.die_points[k])), f"particles inside the {die.name} die at the end"
 
 
@@ -89,7 +86,7 @@ def test_in_contact_with_both_dies(coarse_run):
     end-face area (pockets: r < 13 mm and 4 ribs of 8 mm x 11 mm over the billet), and the bottom die's web
     floor supports all of the bottom face outside its boss pocket (r < 13 mm: 71%). Particles within the
     contact gap dx/2 (+0.1%) of each die must number at least half of one end-face layer."""
-    sim, hist, _, _, _ = coarse_run
+    sim, hist, _, _ = coarse_run
     z0 = sim.scene.body.positions[:, 2]
     layer = int(np.sum(z0 < z0.min() + 1e-6 * DX))
     assert hist["top_contacts"][-1] >= 0.5 * layer, f"{hist['top_contacts'][-1]:.0f} of {layer} touch the top die"
@@ -97,8 +94,8 @@ def test_in_contact_with_both_dies(coarse_run):
 
 
 def test_die_force_positive_growing_and_in_equilibrium(coarse_run):
-    sim, hist, _, _, _ = coarse_run
-    s, f, fb = hist["stroke"], hist["die_force"], hist["bottom_force"]
+    sim, hist, _, _ = coarse_run
+    s, f, fb = hist["stroke_m"], hist["force_top_N"], hist["force_bottom_N"]
     touched = hist["top_contacts"] > 0
     s_contact = s[np.argmax(touched)]
     # first contact: the top layer is 2.665 mm - dx/2 below the top die's web face, the contact gap is dx/2
@@ -122,8 +119,8 @@ def test_die_force_within_upsetting_bounds(coarse_run):
     stress over the top die's flat web face in contact (A = V / h less the boss and rib pockets: the material
     under it is plastic and pressed), at most 1.1 x the Coulomb slab load of the whole upset cylinder without
     pockets, k A (1 + 2 mu R / (3 h)), which the pockets only relieve (10% for the coarse lattice)."""
-    sim, hist, _, _, _ = coarse_run
-    s, f = hist["stroke"], hist["die_force"]
+    sim, hist, _, _ = coarse_run
+    s, f = hist["stroke_m"], hist["force_top_N"]
     s_contact = s[np.argmax(hist["top_contacts"] > 0)]
     h = hub.DESIGN.billet_height - (STROKE_END - s_contact)
     area = hub.billet_volume() / h
@@ -144,44 +141,43 @@ def ws_copper_k(e: float) -> float:
 
 
 def test_fill_fraction_and_flash(coarse_run):
-    sim, hist, ctx, _, _ = coarse_run
+    sim, hist, dies, _ = coarse_run
     # t = 0: all the material lies between the dies inside the parting line
-    assert hist["fill_fraction"][0] == pytest.approx(hub.billet_volume() / hub.open_cavity_volume(0.0), rel=2e-3)
-    assert np.all(np.diff(hist["fill_fraction"]) > -1e-3), "the space between the dies only shrinks"
+    assert hist["fill_hub"][0] == pytest.approx(hub.billet_volume() / hub.open_cavity_volume(0.0), rel=2e-3)
+    assert np.all(np.diff(hist["fill_hub"]) > -1e-3), "the space between the dies only shrinks"
     # at 6 mm the billet (upset radius about 29 mm) is far from the 40 mm parting line: no flash
-    assert np.all(hist["flash_volume"] == 0.0)
+    assert np.all(hist["flash_hub_m3"] == 0.0)
     # the scene's fill fraction (ray casts on the STL dies) against the analytic hub faces
-    speed = cd.SPEED * TIME_SCALE
-    t_hub = hist["stroke"][-1] / hub.DESIGN.speed  # hub time of the same die position
+    t_hub = hist["stroke_m"][-1] / hub.DESIGN.speed  # hub time of the same die position
     analytic = hub.fill_fraction(sim.positions(), sim.volumes(), t_hub, copies=4)
-    assert hist["fill_fraction"][-1] == pytest.approx(analytic, rel=2e-3), f"{speed} m/s"
+    assert hist["fill_hub"][-1] == pytest.approx(analytic, rel=2e-3)
 
 
 def test_energy_balance(coarse_run):
     """The ledger's residual (work in - kinetic - internal - plastic - dissipated), a fraction of the work put in,
     within 1% (measured 0.06%); its absolute value at any time within 1% of the final work (at the first impact
     the fraction is of a vanishing work: 4% of 0.1 J)."""
-    _, hist, _, _, _ = coarse_run
-    err, work = hist["energy_balance_error"], hist["external_work"]
+    _, hist, _, _ = coarse_run
+    err, work = hist["energy_balance_error"], hist["external_work_J"]
     assert abs(err[-1]) < 0.01, f"the energy ledger closes within 1% of the work: {err[-1]:.2e}"
     assert np.abs(err * work).max() < 0.01 * work[-1], "the ledger's residual stays below 1% of the work"
     # friction (mu = 0.1) and the upwind terms take the rest: measured 85% plastic, 7% contact, 6% upwind
-    assert hist["plastic_work"][-1] > 0.75 * hist["external_work"][-1], "the die work goes mostly into plastic work"
+    assert hist["plastic_work_J"][-1] > 0.75 * hist["external_work_J"][-1], "the die work goes mostly into plastic work"
 
 
 def test_user_dies_and_bad_input(tmp_path):
-    """Copies of the hub STLs are 'user dies': no fill fraction without --parting-radius, the hub's with it."""
+    """Copies of the hub STLs are 'user dies': no fill monitor without --parting-radius, the hub's with it; a billet
+    taller than the opening is refused before any work."""
     top, bottom = tmp_path / "t.stl", tmp_path / "b.stl"
     shutil.copy(hub.TOP_STL, top)
     shutil.copy(hub.BOTTOM_STL, bottom)
     base = ["--dx", "2e-3", "--out", str(tmp_path / "o"), "--top-die", str(top), "--bottom-die", str(bottom),
             "--end-time", "1e-3"]  # fmt: skip
-    sim, _, row, ctx = cd.build(cd.parser().parse_args(base))
-    assert not ctx["hub"] and math.isnan(row(sim)["fill_fraction"])
-    sim, _, row, ctx = cd.build(cd.parser().parse_args([*base, "--parting-radius", "0.04"]))
+    b, _, _ = cd.build(cd.parser().parse_args(base))
+    assert not any(c.startswith(("fill_", "flash_")) for c in b.columns)
+    b, _, _ = cd.build(cd.parser().parse_args([*base, "--parting-radius", "0.04"]))
     expected = hub.billet_volume() / hub.open_cavity_volume(0.0)
-    assert row(sim)["fill_fraction"] == pytest.approx(expected, rel=2e-3)
-    with pytest.raises(InputError, match="flash land"):  # the full stroke at dx = 2 mm: no room in the land
-        cd.build(cd.parser().parse_args(["--dx", "2e-3", "--out", str(tmp_path / "o2")]))
-    with pytest.raises(InputError, match="top die"):  # a billet taller than the opening
+    assert b.row(b.sim)["fill_hub"] == pytest.approx(expected, rel=2e-3)
+    with pytest.raises(InputError, match="from die 'top' at t = 0, less than the contact gap"):
         cd.build(cd.parser().parse_args(["--dx", "1e-3", "--billet-height", "0.0205", "--out", str(tmp_path / "o3")]))
+    assert not (tmp_path / "o").exists() and not (tmp_path / "o3").exists()

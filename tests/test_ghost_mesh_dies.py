@@ -174,7 +174,7 @@ def test_the_flat_radius_shortcut_finds_the_same_die_images(monkeypatch, tmp_pat
     import complex_die_forging as cd
 
     args = cd.parser().parse_args(["--dx", "2e-3", "--ghost-dies", "--end-time", "1e-4", "--out", str(tmp_path)])
-    sim = cd.build(args)[0]
+    sim = cd.build(args)[0].sim
     n = sim.count.numpy()
     lists = sim.neighbours.numpy()
     assert int(np.sum(sim.mirror_planes.die_flat.numpy() > 0)) > 100  # the shortcut is taken

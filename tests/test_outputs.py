@@ -87,7 +87,7 @@ def test_cli_runs_a_scene_end_to_end_and_resumes_it(tmp_path):
     r = warp_sph("run", scene, *common, "--end-time", "4e-5", "--resume", str(part))
     assert r.returncode == 0, r.stderr
     a, b = read_history(full / "history.csv"), read_history(part / "history.csv")
-    for col in ("step", "time", "force", "neck_radius", "plastic_work", "external_work"):
+    for col in ("step", "time_s", "force_N", "neck_radius_m", "plastic_work_J", "external_work_J"):
         np.testing.assert_array_equal(a[col], b[col], err_msg=col)
     mesh = meshio.read(sorted((full / "frames").glob("particles_*.vtu"))[-1])
     assert {"displacement_m", "velocity_m_per_s", "pressure_Pa", "von_mises_Pa", "peeq", "J"} <= set(mesh.point_data)

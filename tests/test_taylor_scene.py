@@ -20,6 +20,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scenes"))
 import taylor_bar  # noqa: E402
 
 from warp_sph.errors import InputError  # noqa: E402
+from warp_sph.job import run  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -27,19 +28,19 @@ def coarse_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("taylor")
     dx = taylor_bar.R0 / 3
     args = taylor_bar.parser().parse_args(["--dx", repr(dx), "--out", str(out), "--frames", "1", "--quiet"])
-    sim, end_time, row = taylor_bar.build(args)
-    hist = taylor_bar.run_scene(sim, out, end_time, row, taylor_bar.COLUMNS, frames=1, quiet=True)
-    return sim, hist
+    b, job, extra = taylor_bar.build(args)
+    _, hist = run(job, out, built=b, extra=extra, extra_columns=taylor_bar.EXTRA, quiet=True)
+    return b.sim, hist
 
 
 def test_bar_shortens_and_mushrooms_towards_the_published_shape(coarse_run):
     sim, hist = coarse_run
-    assert hist["time"][-1] >= 80e-6 * (1 - 1e-9), "the run reaches 80 us"
-    assert abs(hist["length"][0] - taylor_bar.L0) < 1e-12 and abs(hist["foot_radius_r0"][0] - taylor_bar.R0) < 1e-12
+    assert hist["time_s"][-1] >= 80e-6 * (1 - 1e-9), "the run reaches 80 us"
+    assert abs(hist["length_m"][0] - taylor_bar.L0) < 1e-12 and abs(hist["foot_radius_r0_m"][0] - taylor_bar.R0) < 1e-12
     # published final values (scenes/reference/taylor_published.csv), the least deformed of each
     length_pub = 1e-3 * taylor_bar.published_range("final_length_mm")[1]  # 21.43 mm
     radius_pub = 1e-3 * taylor_bar.published_range("final_foot_radius_mm")[0]  # 7.11 mm
-    length, radius = hist["length"][-1], hist["foot_radius"][-1]
+    length, radius = hist["length_m"][-1], hist["foot_radius_m"][-1]
     # the right way by at least half the published change
     assert length < taylor_bar.L0 - 0.5 * (taylor_bar.L0 - length_pub), f"length {1e3 * length:.2f} mm"
     assert radius > taylor_bar.R0 + 0.5 * (radius_pub - taylor_bar.R0), f"foot radius {1e3 * radius:.2f} mm"
@@ -50,13 +51,13 @@ def test_bar_shortens_and_mushrooms_towards_the_published_shape(coarse_run):
     assert abs(length - length_lo) < 0.15 * length_lo, f"length {1e3 * length:.2f} mm vs {1e3 * length_lo:.2f} mm"
     assert abs(radius - radius_hi) < 0.15 * radius_hi, f"radius {1e3 * radius:.2f} mm vs {1e3 * radius_hi:.2f} mm"
     # the bar has stopped: at 80 us (published: at rest by about 75 us) little kinetic energy is left
-    assert hist["kinetic_energy"][-1] < 0.02 * hist["kinetic_energy"][0]
+    assert hist["kinetic_energy_J"][-1] < 0.02 * hist["kinetic_energy_J"][0]
 
 
 def test_plastic_flow_stays_at_the_impact_end(coarse_run):
     sim, _ = coarse_run
     z0 = sim.scene.body.positions[:, 2]
-    peeq = sim.state.e_p.numpy()
+    peeq = sim.fields()["peeq"]
     rear = z0 > 0.8 * taylor_bar.L0
     assert peeq[rear].max() < 0.01, f"PEEQ {peeq[rear].max():.3f} in the rear fifth: it should stay elastic"
     foot = sim.taylor["foot"]
@@ -76,14 +77,14 @@ def test_energy_within_the_dissipation_bound(coarse_run):
     plasticity, took the impact energy)."""
     _, hist = coarse_run
     ke0 = taylor_bar.initial_kinetic_energy()
-    assert math.isclose(hist["kinetic_energy"][0], ke0, rel_tol=1e-9), "the exact volume is filled"
-    total = hist["total_energy"]
+    assert math.isclose(hist["kinetic_energy_J"][0], ke0, rel_tol=1e-9), "the exact volume is filled"
+    total = hist["total_energy_J"]
     assert total.max() <= ke0 * (1 + 1e-9), f"energy created: max {total.max() / ke0:.12f} KE0"
     assert np.diff(total).max() <= 1e-6 * ke0, f"total energy rose by {np.diff(total).max():.3e} J"
     assert total[-1] >= 0.75 * ke0, f"lost {1 - total[-1] / ke0:.1%} of the impact energy"
-    assert hist["plastic_work"][-1] > 0.7 * ke0, "the impact energy ends as plastic work"
+    assert hist["plastic_work_J"][-1] > 0.7 * ke0, "the impact energy ends as plastic work"
     # where the stepper keeps an energy ledger, the dissipation accounts for the loss within 2% of KE0
-    diss = hist["contact_dissipation"] + hist["numerical_dissipation"]
+    diss = hist["contact_dissipation_J"] + hist["numerical_dissipation_J"]
     if np.all(np.isfinite(diss)):
         assert np.abs(ke0 - total - diss).max() < 0.02 * ke0, "energy ledger does not close"
 
