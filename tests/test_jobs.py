@@ -149,3 +149,15 @@ def test_box_upsetting_runs_its_stroke_with_the_upsetting_force(tmp_path):
     assert load_ < f < 1.3 * load_, f"{f / 1e6:.3f} MN against k A = {load_ / 1e6:.3f} MN"
     assert abs(h["force_bottom_N"][-1] / f - 1) < 0.01, "top and bottom dies carry the same load"
     assert np.max(h["ke_over_ie"][h["stroke_m"] > 1e-3]) < 0.05 and abs(h["energy_balance_error"][-1]) < 0.01
+
+
+def test_jobs_reference_is_up_to_date():
+    """docs/JOBS.md is what ``python -m warp_sph.job.docs`` writes from the dataclasses: every key with its unit."""
+    from warp_sph.job import docs
+
+    assert docs.PATH.read_text() == docs.reference(), "run python -m warp_sph.job.docs"
+    text = docs.reference()
+    for cls in (Job, Billet, Die, Motion, Solver, Output):
+        for f in dataclasses.fields(cls):
+            assert f"| `{f.name}` |" in text, f"{cls.__name__}.{f.name} missing from docs/JOBS.md"
+            assert f.metadata["doc"], f"{cls.__name__}.{f.name} has no documentation"

@@ -1,6 +1,8 @@
 """Short coarse CPU histories of every scene, stored to the bit: a refactor must reproduce them exactly.
 
-Each case builds a scene at a coarse spacing, steps it a few dozen times on the CPU and records, after every
+Each case builds a job of scenes/*.toml with command-line overrides (as ``warp-sph run JOB.toml ...`` takes them;
+the histories were first stored from the scene scripts that the jobs replace, and the jobs reproduce them to the
+bit) at a coarse spacing, steps it a few dozen times on the CPU and records, after every
 step, the time, the time step, each die's force, each prescribed set's reaction, the energy ledger and sums of
 the particle state, all as exact hexadecimal floats; the last row adds a SHA-256 of the committed state.
 ``python tests/regression/cases.py`` rewrites the stored files (only when a change is meant to alter results;
