@@ -251,7 +251,13 @@ class Die:
         kind="str",
         choices=("coulomb", "tresca", "sticking"),
     )
-    mu: float = key(0.0, "Coulomb friction coefficient (0: frictionless).", "-", lo=0.0)
+    mu: float = key(
+        0.0,
+        "Coulomb friction coefficient (0: frictionless); with tresca it is passed on beside m, as "
+        "warp_sph.dies.FlatDie and MeshDie take both.",
+        "-",
+        lo=0.0,
+    )
     m: float = key(0.0, "Tresca friction factor (with friction = tresca).", "-", lo=0.0, hi=1.0)
     force_axis: Vec3 | None = key(
         None,
