@@ -104,7 +104,7 @@ def test_resume_refuses_other_physics_options_and_takes_other_run_options(tmp_pa
     assert ok.returncode == 0, ok.stderr
     from warp_sph.io import read_history
 
-    t = read_history(out / "history.csv")["time"]  # the first leg's rows kept, then the resumed leg's to 2e-6 s
+    t = read_history(out / "history.csv")["time_s"]  # the first leg's rows kept, then the resumed leg's to 2e-6 s
     assert t[0] == 0 and np.any(t < 1e-6) and 0 <= t[-1] - 2e-6 < 1e-7 and np.all(np.diff(t) > 0)
 
 
