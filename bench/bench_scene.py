@@ -4,7 +4,7 @@ Usage:
     python bench/bench_scene.py complex_die_forging --device cuda:0 --dx 5e-4 --time-scale 100 --ghost-dies
     python bench/bench_scene.py plate_forging --device cpu --dx 4e-3 --steps 20 --json OUT/bench_plate.json
 
-The first argument names a script in scenes/ with a ``build(args)`` function; every other argument goes to
+The first argument names a script in scenes/ (over its job file scenes/NAME.toml); every other argument goes to
 that script's parser (its defaults otherwise). The scene is built, ``--warmup`` steps run untimed (kernel
 compilation, first neighbour build), then ``--steps`` timed steps, then as many steps again with each phase
 synchronised and timed (``Simulation.profile``, not part of the ms/step figure), and, with ``--cprofile``, as
@@ -38,7 +38,17 @@ def bench_scene(module: str, scene_args: list[str], warmup: int, steps: int, hos
     """Build ``scenes/<module>.py`` with ``scene_args`` and time its steps; returns the measurements."""
     scene = importlib.import_module(module)
     args = scene.parser().parse_args(scene_args)
-    sim, _, row = scene.build(args)
+    if hasattr(scene, "build"):  # the built job, the job and the script's extra measures
+        built, _, measures = scene.build(args)
+    else:  # a script that adds no measures to its job's history
+        from warp_sph.job.commands import job_from_args
+
+        built, measures = job_from_args(args, scene.settings(args)).build(args.end_time), None
+    sim = built.sim
+
+    def row(s):
+        return built.row(s) if measures is None else {**built.row(s), **measures(s)}
+
     dev = sim.device
     sim.run(steps=warmup)
     wp.synchronize_device(dev)

@@ -81,7 +81,7 @@ def table(args: argparse.Namespace) -> None:
                         "time_scale": s.get("time_scale"), "mu": s.get("mu")})  # fmt: skip
         row["final_stroke_mm"] = 1e3 * float(h["stroke_m"][-1])
         for s_mm, s in zip((f"{1e3 * v:.2f}" for v in STROKES), STROKES, strict=True):
-            row[f"force_MN_at_{s_mm}mm"] = _at(h, "die_force", s, 1e-6)
+            row[f"force_MN_at_{s_mm}mm"] = _at(h, "force_top_N", s, 1e-6)
         for s_mm, s in zip((f"{1e3 * v:.2f}" for v in STROKES), STROKES, strict=True):
             row[f"fill_at_{s_mm}mm"] = _at(h, "fill_fraction", s)
         row["final_flash_mm3"] = 1e9 * float(h["flash_hub_m3"][-1])
