@@ -33,9 +33,11 @@ import complex_die_forging as cd  # noqa: E402
 
 from warp_sph.columns import with_units  # noqa: E402
 from warp_sph.io import read_history, run_wall_s  # noqa: E402
+from warp_sph.job import load  # noqa: E402
 
 RUN_NAME = re.compile(r"dx(\d+)um(?:_(\w+))?")  # a run folder: spacing in micrometres, optional variant tag
-STROKES = tuple(cd.STROKE * t / cd.DURATION for t in cd.PAPER_TIMES)  # [m] 4.17, 8.33, 12.50, 16.665 mm
+STROKE = load(cd.JOB).dies[1].motion.stroke  # [m] the hub dies close at 16.665 mm
+STROKES = tuple(STROKE * f for f in cd.STROKE_SHARES)  # [m] 4.17, 8.33, 12.50, 16.665 mm
 
 
 def run_dir(out: Path, dx: float) -> Path:
@@ -83,7 +85,7 @@ def table(args: argparse.Namespace) -> None:
         for s_mm, s in zip((f"{1e3 * v:.2f}" for v in STROKES), STROKES, strict=True):
             row[f"force_MN_at_{s_mm}mm"] = _at(h, "force_top_N", s, 1e-6)
         for s_mm, s in zip((f"{1e3 * v:.2f}" for v in STROKES), STROKES, strict=True):
-            row[f"fill_at_{s_mm}mm"] = _at(h, "fill_fraction", s)
+            row[f"fill_at_{s_mm}mm"] = _at(h, "fill_hub", s)
         row["final_flash_mm3"] = 1e9 * float(h["flash_hub_m3"][-1])
         row["final_fill_fraction"] = float(h["fill_hub"][-1])
         row["min_neighbours"] = float(np.nanmin(h["min_neighbours"]))
@@ -122,7 +124,7 @@ def table(args: argparse.Namespace) -> None:
         a1.axvline(1e3 * s, color="0.8", lw=0.6)
     a1.set_xlabel("stroke [mm]")
     a1.set_ylabel("top-die force, full part [MN]")
-    a4.set_xlim(14.0, 1e3 * cd.STROKE)
+    a4.set_xlim(14.0, 1e3 * STROKE)
     a4.set_ylim(1.5, 30.0)
     a4.set_xlabel("stroke [mm]")
     a4.set_ylabel("top-die force near closure [MN] (log)")
