@@ -260,7 +260,7 @@ def check_dx(job: Job) -> None:
 
 def make_die(d: Die, law: MotionLaw, dx: float) -> FlatDie | MeshDie:
     """The rigid die of a job table."""
-    mu = math.inf if d.friction == "sticking" else d.mu
+    mu = {"sticking": math.inf, "tresca": 0.0}.get(d.friction, d.mu)  # tresca: the shear m k alone
     m = d.m if d.friction == "tresca" else 0.0
     if d.friction == "tresca" and not d.m > 0:
         raise InputError(f"die '{d.name}': friction = 'tresca' needs m in (0, 1].")

@@ -253,8 +253,7 @@ class Die:
     )
     mu: float = key(
         0.0,
-        "Coulomb friction coefficient (0: frictionless); with tresca it is passed on beside m, as "
-        "warp_sph.dies.FlatDie and MeshDie take both.",
+        "Coulomb friction coefficient, with friction = coulomb (0: frictionless).",
         "-",
         lo=0.0,
     )
