@@ -161,3 +161,23 @@ def test_jobs_reference_is_up_to_date():
         for f in dataclasses.fields(cls):
             assert f"| `{f.name}` |" in text, f"{cls.__name__}.{f.name} missing from docs/JOBS.md"
             assert f.metadata["doc"], f"{cls.__name__}.{f.name} has no documentation"
+
+
+@pytest.mark.parametrize(
+    "name,argv,particles",
+    [
+        ("necking_bar", ["--dx", "2.1e-3", "--time-scale", "20"], 128),
+        ("plate_forging", ["--dx", "8e-3", "--time-scale", "100"], 316),
+        ("complex_die_forging", ["--dx", "2e-3", "--time-scale", "100"], 1120),
+        ("taylor_bar", ["--dx", "8e-4"], 520),
+        ("box_upsetting", ["--dx", "5e-3"], 96),
+    ],
+)
+def test_every_scene_job_is_valid_at_a_coarse_dx(name, argv, particles, capsys):
+    """Each job file of scenes/ passes `warp-sph check` with a coarse --dx from the command line."""
+    assert check_main([str(SCENES / f"{name}.toml"), *argv, "--probe-steps", "1", "--json"]) == 0
+    import json
+
+    out = capsys.readouterr().out
+    r = json.loads(out[out.rindex('{\n  "job"') :])  # after any line Warp printed while compiling
+    assert r["job"] == name and r["particles"] == particles and r["estimated_steps"] > 10
