@@ -181,3 +181,25 @@ def test_every_scene_job_is_valid_at_a_coarse_dx(name, argv, particles, capsys):
     out = capsys.readouterr().out
     r = json.loads(out[out.rindex('{\n  "job"') :])  # after any line Warp printed while compiling
     assert r["job"] == name and r["particles"] == particles and r["estimated_steps"] > 10
+
+
+def test_ring_and_stl_billets_and_a_velocity_table(tmp_path):
+    """A ring (quarter) and an STL billet in mm carry their exact volumes; a velocity table is time-scaled."""
+    import meshio
+
+    from warp_sph.dies import box_surface
+
+    ring = Job(symmetry=["x", "y"], billet=Billet(shape="ring", radius=0.03, inner_radius=0.015, height=0.02),
+               dies=[Die(name="top", point=(0, 0, 0.02), normal=(0, 0, -1),
+                         motion=Motion(table_times=[0.0, 1e-3], table_velocities=[(0, 0, 0), (0, 0, -2.0)]))],
+               solver=Solver(dx=5e-3, time_scale=2.0), end_time=2e-3)  # fmt: skip
+    b = ring.build()
+    assert b.sim.scene.body.volume == pytest.approx(0.25 * math.pi * (0.03**2 - 0.015**2) * 0.02, rel=1e-12)
+    r = np.hypot(*b.sim.scene.body.positions[:, :2].T)
+    assert r.min() >= 0.015 and b.end_time == pytest.approx(1e-3)
+    np.testing.assert_allclose(b.sim.scene.dies[0].velocity_at(0.25e-3), [0.0, 0.0, -2.0], atol=1e-15)
+    pts, tri = box_surface((0.0, 0.0, 0.0), (20.0, 20.0, 30.0))  # mm
+    meshio.write(tmp_path / "block.stl", meshio.Mesh(pts.astype(float), [("triangle", tri)]), binary=True)
+    stl = load(BOX, ["billet.shape=stl", f'billet.file="{tmp_path / "block.stl"}"', "billet.scale=1e-3"])
+    body = stl.build().sim.scene.body
+    assert body.volume == pytest.approx(0.02 * 0.02 * 0.03, rel=1e-12) and body.count == 8 * 8 * 12

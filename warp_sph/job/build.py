@@ -104,7 +104,7 @@ def _face_layers(job: Job) -> str:
 
 
 def _transformed_surface(path: str, scale: float, offset: tuple[float, float, float]) -> tuple[str, Any]:
-    """The surface file itself, or a temporary STL of it scaled and moved [m]."""
+    """The surface file itself, or a temporary copy of it scaled and moved [m]."""
     if scale == 1.0 and not any(offset):
         return path, None
     import meshio
@@ -113,8 +113,8 @@ def _transformed_surface(path: str, scale: float, offset: tuple[float, float, fl
 
     pts, tri = read_surface(path)
     tmp = tempfile.TemporaryDirectory()
-    out = str(Path(tmp.name) / "billet.stl")
-    meshio.write(out, meshio.Mesh(pts * scale + np.asarray(offset), [("triangle", tri)]), binary=True)
+    out = str(Path(tmp.name) / "billet.vtu")  # float64 coordinates (an STL file keeps float32)
+    meshio.write(out, meshio.Mesh(pts * scale + np.asarray(offset), [("triangle", tri)]))
     return out, tmp
 
 
