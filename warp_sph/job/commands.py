@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import hashlib
 import importlib
 import inspect
 import json
@@ -81,6 +82,9 @@ def physics(job: Job) -> dict[str, Any]:
                 walk(f"{prefix}.{x.get('name', i)}", x)
         elif isinstance(v, float) and not math.isfinite(v):
             flat[prefix] = str(v)
+        elif prefix.endswith(".file") and v:  # a surface by its name and contents: the same in another checkout
+            digest = hashlib.sha256(Path(v).read_bytes()).hexdigest()[:16]
+            flat[prefix] = f"{Path(v).name} (sha256 {digest})"
         else:
             flat[prefix] = [list(x) if isinstance(x, tuple) else x for x in v] if isinstance(v, (list, tuple)) else v
 
