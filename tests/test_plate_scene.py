@@ -12,14 +12,14 @@ import plate_forging  # noqa: E402
 
 from warp_sph.job import run  # noqa: E402
 
-MEASURED_FORCE = 61.98e6  # [N] force_top_N at 20 mm, dx = 6.4 mm, time scale 70 (below)
+MEASURED_FORCE = 61.855e6  # [N] force_top_N at 20 mm, dx = 6.4 mm, time scale 70 (below)
 
 
 def test_coarse_plate_forging_full_stroke(tmp_path):
     """Ghost dies (full kernel support at the faces), mu = 0.1, dx = 6.4 mm (5 layers), time scale 70: 269 s on one
-    core of an AMD EPYC. Measured there: KE/IE at most 2.6% after 1 mm at time scale 70 (1.3% at 50, 6.4% at 100), the
-    force at 20 mm 61.98 MN (61.87 at 50: +0.2%); the slab method gives 56-64 MN for mu = 0.1 (its references
-    between frictionless and sticking span 26-139 MN)."""
+    core of an AMD EPYC. Measured there: KE/IE at most 2.6% after 1 mm at time scale 70 (1.3% at 50, 6.4% at 100);
+    the top die's z-force at 20 mm (force_top_N, the full disc) 61.855 MN (the magnitude of the die force read
+    61.98 MN, and 61.87 MN at time scale 50: the time scale moves it by 0.2%)."""
     args = plate_forging.parser().parse_args(["--dx", "6.4e-3", "--time-scale", "70", "--frames", "2", "--quiet"])
     job = plate_forging.jobs.job_from_args(args, plate_forging.settings(args))
     b, hist = run(job, tmp_path, quiet=True)
