@@ -46,9 +46,13 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="warp-sph", description="Updated Lagrangian upwind SPH for metal forming.")
     sub = p.add_subparsers(dest="command", required=True)
     sub.add_parser("info", help="Warp version and the devices found")
-    r = sub.add_parser("run", help="run a job file (JOB.toml, docs/JOBS.md) or a scene script; options follow it")
+    r = sub.add_parser(
+        "run", add_help=False, help="run a job file (JOB.toml, docs/JOBS.md) or a scene script; options follow it"
+    )
     r.add_argument("script", help="a job file, e.g. scenes/plate_forging.toml, or a scene script")
-    c = sub.add_parser("check", help="validate a job file and estimate its run (particles, memory, steps, time)")
+    c = sub.add_parser(
+        "check", add_help=False, help="validate a job file and estimate its run (particles, memory, steps, time)"
+    )
     c.add_argument("job", help="a job file, e.g. scenes/plate_forging.toml")
     rd = sub.add_parser("render", help="offscreen PNG snapshot of a run's frame")
     rd.add_argument("run_dir", help="the --out folder of a scene run")
