@@ -1,7 +1,8 @@
-"""The ``warp-sph`` command: ``info``, ``run SCENE.py [options]``, ``render OUT --field F --time T``, ``--version``.
+"""The ``warp-sph`` command: ``info``, ``run JOB.toml|SCENE.py [options]``, ``check JOB.toml [options]``,
+``render OUT --field F --time T``, ``--version``.
 
 Warp's and VTK's start-up lines (banner, module loads, CUDA driver warning, "bad X server connection") are kept
-quiet unless ``--verbose`` is given (to ``render``, or to the scene after ``run SCENE.py``).
+quiet unless ``--verbose`` is given (to ``render``, or after the job file or scene script of ``run``).
 """
 
 from __future__ import annotations
@@ -45,6 +46,10 @@ def _info(verbose: bool = False) -> int:
 
 
 def _run(script: str, rest: list[str]) -> int:
+    if script.endswith(".toml"):  # a job file (docs/JOBS.md)
+        from warp_sph.job import run_main
+
+        return run_main([script, *rest])
     path = Path(script)
     if not path.is_file():
         sys.stderr.write(f"error: scene script '{script}' not found: give the path of a file in scenes/.\n")
@@ -64,9 +69,16 @@ def build_parser() -> ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True)
     info = sub.add_parser("info", help="Warp version and the devices found")
     info.add_argument("--verbose", action="store_true", help="let Warp print its start-up lines")
-    r = sub.add_parser("run", help="run a scene script; options after it go to the scene (see SCENE.py --help)")
-    r.add_argument("script", help="path of a scene script, e.g. scenes/necking_bar.py")
-    r.add_argument("scene_args", nargs=argparse.REMAINDER, help="the scene's options (--verbose among them)")
+    r = sub.add_parser(
+        "run", add_help=False, help="run a job file (JOB.toml, docs/JOBS.md) or a scene script; options follow it"
+    )
+    r.add_argument("script", help="a job file, e.g. scenes/plate_forging.toml, or a scene script")
+    r.add_argument("scene_args", nargs=argparse.REMAINDER, help="the job's or scene's options (--help lists them)")
+    c = sub.add_parser(
+        "check", add_help=False, help="validate a job file and estimate its run (particles, memory, steps, time)"
+    )
+    c.add_argument("job", help="a job file, e.g. scenes/plate_forging.toml")
+    c.add_argument("job_args", nargs=argparse.REMAINDER, help="the job's options (--help lists them)")
     rd = sub.add_parser("render", help="offscreen PNG snapshot of a run's frame")
     rd.add_argument("run_dir", help="the --out folder of a scene run")
     rd.add_argument("--field", default="peeq", help="pressure, von_mises, peeq, J, displacement, velocity, neighbours")
@@ -93,6 +105,10 @@ def main(argv: list[str] | None = None) -> int:
     args, rest = p.parse_known_args(argv)
     if args.command == "info":
         return _info(args.verbose)
+    if args.command == "check":
+        from warp_sph.job import check_main
+
+        return check_main([args.job, *args.job_args, *rest])
     if args.command == "render":
         from warp_sph.errors import InputError
         from warp_sph.render import render
