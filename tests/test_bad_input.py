@@ -24,10 +24,13 @@ SCENE = str(Path(__file__).resolve().parents[1] / "scenes" / "necking_bar.py")
         (["--resume"], "no checkpoint.npz"),
         (["--neighbour-lanes", "0"], "threads per particle"),
         (["--history-every", "0"], "must be >= 1 step"),
-        (["--checkpoint-steps", "0"], "--checkpoint-steps 0 must be >= 1 step"),
-        (["--frame-every", "-1e-6"], "--frame-every -1e-06 must be a positive time in seconds."),
+        (
+            ["--checkpoint-steps", "0"],
+            "--checkpoint-steps: output.checkpoint_steps = 0 steps is out of range",
+        ),
+        (["--frame-every", "-1e-6"], "--frame-every: output.frame_every = -1e-06 must be a positive time in s"),
         (["--end-time", "-1e-6"], "--end-time -1e-06 must be a positive time in seconds."),
-        (["--time-scale", "-inf"], "--time-scale -inf must be a positive factor"),
+        (["--time-scale", "-inf"], "--time-scale: solver.time_scale = -inf must be a positive factor"),
     ],
 )
 def test_scene_refuses_bad_options(tmp_path, args, message):
@@ -45,7 +48,9 @@ def test_a_negative_number_reaches_the_options_own_message(tmp_path):
     for argv in ([sys.executable, SCENE], [sys.executable, "-m", "warp_sph.cli", "run", SCENE]):
         r = subprocess.run([*argv, "--out", str(tmp_path / "run"), "--dx", "-1e-3"], capture_output=True, text=True,
                            timeout=120)  # fmt: skip
-        assert r.returncode == 2 and "error: --dx -0.001 must be a positive length in metres." in r.stderr, r.stderr
+        assert r.returncode == 2 and "error: --dx: solver.dx = -0.001 must be a positive length in m" in r.stderr, (
+            r.stderr
+        )
         assert not (tmp_path / "run").exists()
 
 

@@ -300,6 +300,9 @@ def job_from_args(args: argparse.Namespace, settings: list[str] | None = None) -
 
     init_warp(getattr(args, "verbose", False))
     quiet_vtk(getattr(args, "verbose", False))
+    end = getattr(args, "end_time", None)
+    if end is not None and not (end > 0 and math.isfinite(end)):
+        raise InputError(f"--end-time {end} must be a positive time in seconds.")
     data = read_toml(args.job)
     for s in [*(settings or []), *args.set]:
         apply_setting(data, s)
@@ -338,8 +341,6 @@ def run_main(argv: list[str] | None = None) -> int:
     def go() -> int:
         job = job_from_args(args)
         out, resume = output_folder(args, job)
-        if args.end_time is not None and not args.end_time > 0:
-            raise InputError(f"--end-time {args.end_time} must be a positive time in seconds.")
         b, hist = run(job, out, end_time=args.end_time, resume=resume, overwrite=args.overwrite, quiet=args.quiet)
         last = {k: float(v[-1]) for k, v in hist.items()}
         print(
