@@ -8,7 +8,7 @@ and shifted to the centroid with the parallel-axis theorem.
 
 import warp as wp
 
-from kernels.tensor import identity3
+from warp_sph.kernels.tensor import identity3
 
 wp.set_module_options({"enable_backward": False})
 

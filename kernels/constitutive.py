@@ -9,7 +9,7 @@ hardening law k(e) = tau0 + H e + (tinf - tau0)(1 - exp(-delta e)) (P-40).
 
 import warp as wp
 
-from kernels.tensor import deviator, frobenius, identity3
+from warp_sph.kernels.tensor import deviator, frobenius, identity3
 
 wp.set_module_options({"enable_backward": False})
 

@@ -18,8 +18,8 @@ from typing import Any
 
 import warp as wp
 
-from kernels.constitutive import MaterialParams, yield_stress
-from kernels.mirror import MirrorPlanes, has_die_plane
+from warp_sph.kernels.constitutive import MaterialParams, yield_stress
+from warp_sph.kernels.mirror import MirrorPlanes, has_die_plane
 
 wp.set_module_options({"enable_backward": False})
 

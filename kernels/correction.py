@@ -11,9 +11,9 @@ pairs into stiff springs: measured, a particle 0.9 of the support from a corner 
 
 import warp as wp
 
-from kernels.mirror import MirrorPlanes, image_point, neighbour_index
-from kernels.sph import wendland_c2_grad
-from kernels.tensor import frobenius, identity3
+from warp_sph.kernels.mirror import MirrorPlanes, image_point, neighbour_index
+from warp_sph.kernels.sph import wendland_c2_grad
+from warp_sph.kernels.tensor import frobenius, identity3
 
 wp.set_module_options({"enable_backward": False})
 

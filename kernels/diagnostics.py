@@ -2,8 +2,8 @@
 
 import warp as wp
 
-from kernels.constitutive import MaterialParams, stored_energy_density, volumetric_pressure
-from kernels.tensor import deviator, frobenius
+from warp_sph.kernels.constitutive import MaterialParams, stored_energy_density, volumetric_pressure
+from warp_sph.kernels.tensor import deviator, frobenius
 
 wp.set_module_options({"enable_backward": False})
 

@@ -12,7 +12,7 @@ with linear reconstruction U^L = U_a + 1/2 (grad U)_a (X_b - X_a), U^R = U_b - 1
 
 import warp as wp
 
-from kernels.mirror import (
+from warp_sph.kernels.mirror import (
     MirrorPlanes,
     die_crossing,
     die_velocity,
@@ -22,8 +22,8 @@ from kernels.mirror import (
     image_velocity,
     neighbour_index,
 )
-from kernels.sph import wendland_c2_grad
-from kernels.tensor import tensor_cross
+from warp_sph.kernels.sph import wendland_c2_grad
+from warp_sph.kernels.tensor import tensor_cross
 
 wp.set_module_options({"enable_backward": False})
 

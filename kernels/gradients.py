@@ -6,8 +6,8 @@ V_a df_a/dt = sum_b 1/2 (v_b - v_a) (x) g_ab = V_a (grad v)_a.
 
 import warp as wp
 
-from kernels.mirror import MirrorPlanes, image_point, image_velocity, neighbour_index
-from kernels.sph import wendland_c2_grad
+from warp_sph.kernels.mirror import MirrorPlanes, image_point, image_velocity, neighbour_index
+from warp_sph.kernels.sph import wendland_c2_grad
 
 wp.set_module_options({"enable_backward": False})
 

@@ -9,8 +9,8 @@ full step (1/6, 1/6, 2/3), so ``reaction`` holds the step-averaged constraint fo
 
 import warp as wp
 
-from kernels.constitutive import MaterialParams, radial_return, trial_isochoric_left_cauchy_green, yield_stress
-from kernels.tensor import identity3
+from warp_sph.kernels.constitutive import MaterialParams, radial_return, trial_isochoric_left_cauchy_green, yield_stress
+from warp_sph.kernels.tensor import identity3
 
 wp.set_module_options({"enable_backward": False})
 

@@ -26,13 +26,32 @@ import warp as wp
 
 wp.set_module_options({"enable_backward": False})
 
+# The bit layout of a neighbour entry (32-bit int), named here and used through these names and helpers only:
+#   bits 0-24   INDEX_MASK          the particle index b
+#   bit 25      DIE_IMAGE_BIT       the image of b across the list's particle's die tangent plane
+#   bits 26-31  the image code at CODE_SHIFT: reflection bits (AXES_MASK, one per axis) and, UPPER_SHIFT above
+#               them, which of those reflections cross the axis' upper plane; a die image's bit 29
+#               (DIE_SLOT_BIT) names its ghost mesh die instead
 INDEX_BITS = 25
-INDEX_MASK = wp.constant(0x01FFFFFF)
+INDEX_MASK = wp.constant((1 << INDEX_BITS) - 1)
 MAX_PARTICLES = 1 << INDEX_BITS
 DIE_IMAGE_BIT = 25  # the entry is b's image across its die tangent plane
 DIE_IMAGE_FLAG = wp.constant(1 << DIE_IMAGE_BIT)
-DIE_SLOT_BIT = 29  # of a die image: the ghost mesh die (0 or 1) whose tangent plane of a it is reflected across
-CODE_SHIFT = 26  # the reflection code (bits 26-28) and its upper-plane bits (29-31)
+CODE_SHIFT = wp.constant(26)  # the image code: reflection bits (26-28) and their upper-plane bits (29-31)
+AXES_MASK = wp.constant(7)  # one bit per axis x, y, z
+UPPER_SHIFT = wp.constant(3)  # the upper-plane bits above the reflection bits (in a code and in MirrorPlanes.dies)
+IMAGE_CODES = wp.constant(1 << (2 * 3))  # number of image codes (reflection and upper-plane bits)
+DIE_SLOT_BIT = wp.constant(CODE_SHIFT + UPPER_SHIFT)  # of a die image: the ghost mesh die (0 or 1) of the plane
+
+
+def axis_bit(axis: int) -> int:
+    """Bit of axis i (0, 1, 2: x, y, z) in a mask of axes (``MirrorPlanes.axes``, reflection bits)."""
+    return 1 << axis
+
+
+def upper_die_bit(axis: int) -> int:
+    """Bit of ``MirrorPlanes.dies`` marking the upper plane of axis i as a ghost die (the lower: axis_bit)."""
+    return 1 << (UPPER_SHIFT + axis)
 
 
 @wp.struct
@@ -46,7 +65,7 @@ class MirrorPlanes:
     axes_hi: wp.int32
     velocity: wp.vec3d
     velocity_hi: wp.vec3d
-    dies: wp.int32  # bits 0-2: lower planes that are ghost dies, bits 3-5: upper planes that are
+    dies: wp.int32  # bits 0-2: lower planes that are ghost dies, bits 3-5 (UPPER_SHIFT): upper ones
     mesh_dies: wp.int32  # number of ghost mesh dies (0: the arrays below are unused)
     die_planes: wp.array(dtype=wp.int32)  # per particle: bit k set if it has a tangent plane on ghost mesh die k
     die_point: wp.array2d(dtype=wp.vec3d)  # [particle, die]: nearest point c of the die at t_n [m]
@@ -54,6 +73,25 @@ class MirrorPlanes:
     die_flat: wp.array2d(dtype=wp.float64)  # [particle, die]: radius [m] about die_point where the die is that plane
     mesh_velocity_0: wp.vec3d  # velocity of ghost mesh die 0 [m/s] (by value: set per stage, no copy)
     mesh_velocity_1: wp.vec3d  # velocity of ghost mesh die 1 [m/s]
+
+
+@wp.func
+def code_reflections(code: wp.int32) -> wp.int32:
+    """The reflection bits (one per axis) of an image code."""
+    return code & AXES_MASK
+
+
+@wp.func
+def code_upper(code: wp.int32) -> wp.int32:
+    """The upper-plane bits (one per axis) of an image code."""
+    return (code >> UPPER_SHIFT) & AXES_MASK
+
+
+@wp.func
+def reflection_signs(reflections: wp.int32) -> wp.vec3d:
+    """Reflection signs s (+1 or -1 per axis) of the reflection bits of an image code."""
+    r = reflections
+    return wp.vec3d(wp.float64(1 - 2 * (r & 1)), wp.float64(1 - 2 * ((r >> 1) & 1)), wp.float64(1 - 2 * ((r >> 2) & 1)))
 
 
 @wp.func
@@ -67,13 +105,13 @@ def mesh_die_velocity(planes: MirrorPlanes, slot: wp.int32) -> wp.vec3d:
 @wp.func
 def is_die_image(entry: wp.int32) -> wp.bool:
     """Whether the entry names an image across a ghost mesh die's tangent plane."""
-    return ((entry >> 25) & 1) == 1
+    return ((entry >> DIE_IMAGE_BIT) & 1) == 1
 
 
 @wp.func
 def die_image_slot(entry: wp.int32) -> wp.int32:
     """The ghost mesh die (0 or 1) across whose tangent plane of the list's particle a die image is reflected."""
-    return (entry >> 29) & 1
+    return (entry >> DIE_SLOT_BIT) & 1
 
 
 @wp.func
@@ -100,11 +138,11 @@ def die_crossing(entry: wp.int32, a: wp.int32, planes: MirrorPlanes) -> wp.int32
     mesh die 0), 0 none."""
     if is_die_image(entry):
         return die_image_slot(entry) + 1
-    crossed = (entry >> 26) & 7
-    upper = (entry >> 29) & 7
-    if (crossed & upper & (planes.dies >> 3)) != 0:
+    crossed = code_reflections(entry >> CODE_SHIFT)
+    upper = code_upper(entry >> CODE_SHIFT)
+    if (crossed & upper & (planes.dies >> UPPER_SHIFT)) != 0:
         return 2
-    if (crossed & ~upper & planes.dies & 7) != 0:
+    if (crossed & ~upper & planes.dies & AXES_MASK) != 0:
         return 1
     return 0
 
@@ -115,13 +153,13 @@ def die_velocity(entry: wp.int32, a: wp.int32, planes: MirrorPlanes) -> wp.vec3d
     the ghost mesh die."""
     if is_die_image(entry):
         return mesh_die_velocity(planes, die_image_slot(entry))
-    crossed = (entry >> 26) & 7
-    upper = (entry >> 29) & 7
+    crossed = code_reflections(entry >> CODE_SHIFT)
+    upper = code_upper(entry >> CODE_SHIFT)
     w = wp.vec3d()
     for i in range(3):
         if (crossed >> i) & 1 == 1:
             if (upper >> i) & 1 == 1:
-                if (planes.dies >> (3 + i)) & 1 == 1:
+                if (planes.dies >> (UPPER_SHIFT + i)) & 1 == 1:
                     w[i] = planes.velocity_hi[i]
             elif (planes.dies >> i) & 1 == 1:
                 w[i] = planes.velocity[i]
@@ -131,7 +169,7 @@ def die_velocity(entry: wp.int32, a: wp.int32, planes: MirrorPlanes) -> wp.vec3d
 @wp.func
 def pack_neighbour(b: wp.int32, code: wp.int32) -> wp.int32:
     """Neighbour entry of particle b seen through image ``code`` (reflection bits 0-2, upper-plane bits 3-5)."""
-    return b | (code << 26)
+    return b | (code << CODE_SHIFT)
 
 
 @wp.func
@@ -143,10 +181,7 @@ def neighbour_index(entry: wp.int32) -> wp.int32:
 @wp.func
 def image_signs(entry: wp.int32) -> wp.vec3d:
     """Reflection signs s (+1 or -1 per axis) of a neighbour entry."""
-    code = (entry >> 26) & 7
-    return wp.vec3d(
-        wp.float64(1 - 2 * (code & 1)), wp.float64(1 - 2 * ((code >> 1) & 1)), wp.float64(1 - 2 * ((code >> 2) & 1))
-    )
+    return reflection_signs(code_reflections(entry >> CODE_SHIFT))
 
 
 @wp.func
@@ -154,7 +189,7 @@ def image_upper(entry: wp.int32) -> wp.int32:
     """Bitmask of the axes whose upper plane the entry's image crosses (none for a die image: bit 29 is its die)."""
     if is_die_image(entry):
         return 0
-    return (entry >> 29) & 7
+    return code_upper(entry >> CODE_SHIFT)
 
 
 @wp.func

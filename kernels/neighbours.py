@@ -12,10 +12,14 @@ it stay in bounds) and reports its true count in ``max_count``, so the caller se
 
 import warp as wp
 
-from kernels.contact import FLAT_TOL, MeshDie, die_distance
-from kernels.mirror import (
+from warp_sph.kernels.contact import FLAT_TOL, MeshDie, die_distance
+from warp_sph.kernels.mirror import (
     DIE_IMAGE_FLAG,
+    IMAGE_CODES,
+    UPPER_SHIFT,
     MirrorPlanes,
+    code_reflections,
+    code_upper,
     has_die_plane,
     image_point,
     neighbour_index,
@@ -23,9 +27,18 @@ from kernels.mirror import (
     plane_value,
     reflect_across,
     reflect_point,
+    reflection_signs,
 )
 
 wp.set_module_options({"enable_backward": False})
+
+
+@wp.func
+def image_code_valid(code: wp.int32, planes: MirrorPlanes) -> wp.bool:
+    """Whether image code (reflection bits 0-2, upper-plane bits 3-5) names planes that exist."""
+    r = code_reflections(code)
+    hi = code_upper(code)
+    return (hi & ~r) == 0 and (hi & ~planes.axes_hi) == 0 and ((r & ~hi) & ~planes.axes) == 0
 
 
 @wp.kernel
@@ -51,16 +64,10 @@ def build_neighbour_list(
     xa = X[a]
     n = int(0)
     tiny = wp.float64(1.0e-9) * radius
-    for code in range(64):  # reflection bits 0-2, and which of them cross the axis' upper plane (bits 3-5)
-        r = code & 7
-        hi = code >> 3
-        if (hi & ~r) == 0 and (hi & ~planes.axes_hi) == 0 and ((r & ~hi) & ~planes.axes) == 0:
-            s = wp.vec3d(
-                wp.float64(1 - 2 * (r & 1)),
-                wp.float64(1 - 2 * ((r >> 1) & 1)),
-                wp.float64(1 - 2 * ((r >> 2) & 1)),
-            )
-            q = reflect_point(s, xa, plane_value(hi, planes.offset, planes.offset_hi))
+    for code in range(IMAGE_CODES):  # reflection bits, and which of them cross the axis' upper plane
+        if image_code_valid(code, planes):
+            s = reflection_signs(code_reflections(code))
+            q = reflect_point(s, xa, plane_value(code_upper(code), planes.offset, planes.offset_hi))
             if wp.length(q - xa) < wp.float64(2.0) * radius:  # a within the support of the plane(s) crossed
                 query = wp.hash_grid_query(grid, q, radius)
                 b = int(0)
@@ -109,14 +116,6 @@ def select_neighbours(
 
 
 @wp.func
-def image_code_valid(code: wp.int32, planes: MirrorPlanes) -> wp.bool:
-    """Whether image code (reflection bits 0-2, upper-plane bits 3-5) names planes that exist."""
-    r = code & 7
-    hi = code >> 3
-    return (hi & ~r) == 0 and (hi & ~planes.axes_hi) == 0 and ((r & ~hi) & ~planes.axes) == 0
-
-
-@wp.func
 def inside_die(slot: wp.int32, x: wp.vec3d, die0: MeshDie, die1: MeshDie) -> wp.bool:
     """Whether x lies inside the solid of ghost mesh die ``slot`` (0 or 1)."""
     phi = wp.float64(0.0)
@@ -153,15 +152,10 @@ def append_images_across_plane(
     tiny = wp.float64(1.0e-9) * radius
     flat = planes.die_flat[a, slot]  # within this distance of c_a the die is the plane: images behind it are inside
     shallow = wp.float64(2.0) * FLAT_TOL * radius  # twice the flatness tolerance of die_flat_radius
-    for code in range(64):
+    for code in range(IMAGE_CODES):
         if image_code_valid(code, planes):
-            r = code & 7
-            s = wp.vec3d(
-                wp.float64(1 - 2 * (r & 1)),
-                wp.float64(1 - 2 * ((r >> 1) & 1)),
-                wp.float64(1 - 2 * ((r >> 2) & 1)),
-            )
-            c = plane_value(code >> 3, planes.offset, planes.offset_hi)
+            s = reflection_signs(code_reflections(code))
+            c = plane_value(code_upper(code), planes.offset, planes.offset_hi)
             q = reflect_point(s, q0, c)  # the images of b near a are the b near this point
             if wp.length(q - xa) < wp.float64(2.0) * radius:
                 query = wp.hash_grid_query(grid, q, radius)
@@ -178,7 +172,7 @@ def append_images_across_plane(
                                 inside = inside_die(slot, img, die0, die1)  # the mesh query
                             if inside:
                                 if n < capacity:
-                                    neighbours[a, n] = pack_neighbour(b | DIE_IMAGE_FLAG, code | (slot << 3))
+                                    neighbours[a, n] = pack_neighbour(b | DIE_IMAGE_FLAG, code | (slot << UPPER_SHIFT))
                                 n += 1
     return n
 

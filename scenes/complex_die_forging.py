@@ -58,10 +58,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import make_hub_dies as hub  # noqa: E402
 
 import warp_sph as ws  # noqa: E402
-from kernels.contact import closest_point_on_triangle  # noqa: E402
 from warp_sph.dies import MeshDie  # noqa: E402
 from warp_sph.errors import InputError  # noqa: E402
 from warp_sph.io import write_json  # noqa: E402
+from warp_sph.kernels.contact import closest_point_on_triangle  # noqa: E402
 from warp_sph.metrics import checkerboard_index  # noqa: E402
 from warp_sph.runner import (  # noqa: E402
     ENERGY_COLUMNS,

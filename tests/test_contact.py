@@ -7,8 +7,8 @@ import pytest
 import warp as wp
 
 import warp_sph as ws
-from kernels import contact
 from warp_sph.dies import FlatDie, box_surface
+from warp_sph.kernels import contact
 
 
 def box_mesh(lo, hi):

@@ -8,9 +8,9 @@ import pytest
 import warp as wp
 
 import warp_sph as ws
-from kernels import contact, mirror
 from tests.test_contact import box_mesh
 from warp_sph.dies import FlatDie, MeshDie
+from warp_sph.kernels import contact, mirror
 from warp_sph.runner import smoothstep_ramp
 
 

@@ -1,6 +1,9 @@
 """warp-sph: Updated Lagrangian upwind SPH for metal forming, on NVIDIA Warp (CPU and GPU)."""
 
-from warp_sph import dies
+from warp_sph import (
+    _kernels_path,  # noqa: F401  (first: mounts warp_sph.kernels in a source checkout)
+    dies,
+)
 from warp_sph.errors import InputError, SimulationError
 from warp_sph.material import Material
 from warp_sph.particles import AxialGrading, Body, SymmetryPlane, box, cylinder, from_surface

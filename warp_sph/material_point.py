@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 import warp as wp
 
-from kernels import constitutive
+from warp_sph.kernels import constitutive
 from warp_sph.material import Material
 from warp_sph.stepper import material_params, resolve_device
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from kernels.mirror import CODE_SHIFT, DIE_IMAGE_BIT, DIE_SLOT_BIT, MAX_PARTICLES
+from warp_sph.kernels.mirror import AXES_MASK, CODE_SHIFT, DIE_IMAGE_BIT, DIE_SLOT_BIT, INDEX_MASK, UPPER_SHIFT
 from warp_sph.stepper import Simulation
 
 
@@ -12,11 +12,11 @@ def _neighbour_positions(sim: Simulation, x: np.ndarray) -> tuple[np.ndarray, np
     """Neighbour indices, their positions [m] (mirror images reflected) and the validity mask."""
     raw = sim.neighbours.numpy()  # (N, K): row a holds a's neighbours
     count = sim.count.numpy()
-    nbr = raw & (MAX_PARTICLES - 1)
-    code = (raw >> CODE_SHIFT) & 7  # reflected axes
+    nbr = raw & INDEX_MASK
+    code = (raw >> CODE_SHIFT) & AXES_MASK  # reflected axes
     die = ((raw >> DIE_IMAGE_BIT) & 1) == 1  # then across the ghost mesh die's tangent plane (c, n) of row a
-    upper = np.where(die, 0, (raw >> (CODE_SHIFT + 3)) & 7)  # the axes reflected across their upper plane (a die
-    # image has none: its bit 29 is the die)
+    # the axes reflected across their upper plane (a die image has none: its DIE_SLOT_BIT is the die)
+    upper = np.where(die, 0, (raw >> (CODE_SHIFT + UPPER_SHIFT)) & AXES_MASK)
     signs = np.stack([1 - 2 * ((code >> k) & 1) for k in range(3)], axis=-1).astype(float)
     lo = np.array(sim.mirror_planes.offset, dtype=float)
     hi = np.array(sim.mirror_planes.offset_hi, dtype=float)

@@ -530,7 +530,7 @@ def points_inside_surface(
     """Boolean mask of the query points [m] inside the closed surface (generalised winding number)."""
     import warp as wp
 
-    from kernels.geometry import inside_mesh
+    from warp_sph.kernels.geometry import inside_mesh
 
     mesh = wp.Mesh(
         points=wp.array(points.astype(np.float32), dtype=wp.vec3, device=device),

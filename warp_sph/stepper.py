@@ -27,7 +27,9 @@ from pathlib import Path
 import numpy as np
 import warp as wp
 
-from kernels import (
+from warp_sph.dies import MeshDie
+from warp_sph.errors import InputError, SimulationError
+from warp_sph.kernels import (
     angular,
     constitutive,
     contact,
@@ -40,8 +42,6 @@ from kernels import (
     neighbours,
     reduce,
 )
-from warp_sph.dies import MeshDie
-from warp_sph.errors import InputError, SimulationError
 from warp_sph.particles import morton_order
 from warp_sph.scene import Scene
 from warp_sph.settings import SolverSettings
@@ -422,7 +422,7 @@ class Simulation:
                     f"ghost dies '{self.scene.dies[self._ghost_dies[side]].name}' and '{die.name}' both lie on the "
                     f"{'upper' if upper else 'lower'} side: one ghost die below and one above the body at most."
                 )
-            if (mp.axes if not upper else mp.axes_hi) & (1 << i):
+            if (mp.axes if not upper else mp.axes_hi) & mirror.axis_bit(i):
                 raise InputError(f"ghost die '{die.name}' lies on the axis of a symmetry plane: use kinematic contact.")
             gap = die.distance(x0)
             if gap.min() < 0.25 * self.dx:
@@ -432,11 +432,11 @@ class Simulation:
                 )
             self._ghost_dies[side] = k
             if upper:
-                mp.axes_hi |= 1 << i
-                mp.dies |= 1 << (3 + i)
+                mp.axes_hi |= mirror.axis_bit(i)
+                mp.dies |= mirror.upper_die_bit(i)
             else:
-                mp.axes |= 1 << i
-                mp.dies |= 1 << i
+                mp.axes |= mirror.axis_bit(i)
+                mp.dies |= mirror.axis_bit(i)
         self._place_ghost_dies([np.asarray(d.point, dtype=float) for d in self.scene.dies], 0.0)
 
     def _place_ghost_dies(self, die_points: list[np.ndarray], t: float) -> None:
@@ -463,7 +463,7 @@ class Simulation:
         x0 = self.scene.body.positions
         for pl in self.scene.planes:
             i = "xyz".index(pl.axis)
-            if mp.axes & (1 << i):
+            if mp.axes & mirror.axis_bit(i):
                 raise InputError(
                     f"two mirror symmetry planes normal to {pl.axis}: keep one, or build the body with "
                     "plane_layer=True."
@@ -475,7 +475,7 @@ class Simulation:
                     "build the body with symmetry=... so that the lattice sits dx/2 off the plane."
                 )
             offset[i] = pl.offset
-            mp.axes |= 1 << i
+            mp.axes |= mirror.axis_bit(i)
         mp.offset = wp.vec3d(*offset)
         return []
 

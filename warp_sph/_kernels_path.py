@@ -1,0 +1,27 @@
+"""``warp_sph.kernels`` in a source checkout: the top-level folder kernels/ under that name."""
+
+import importlib.util
+import sys
+from pathlib import Path
+
+
+def mount_source_kernels() -> None:
+    """Make ``warp_sph.kernels`` importable from a source checkout.
+
+    The kernels live in the repository's top-level ``kernels/`` folder; an install (regular or editable) maps that
+    folder to ``warp_sph.kernels`` (pyproject.toml, ``package-dir``). When warp_sph is imported straight from the
+    tree (a checkout on sys.path, no install of it) nothing maps it: load the folder under that name here.
+    """
+    name = "warp_sph.kernels"
+    if name in sys.modules or importlib.util.find_spec(name) is not None:
+        return
+    init = Path(__file__).resolve().parent.parent / "kernels" / "__init__.py"
+    spec = importlib.util.spec_from_file_location(name, init, submodule_search_locations=[str(init.parent)])
+    if spec is None or spec.loader is None:
+        raise ImportError(f"warp_sph.kernels not found (looked for {init})")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module
+    spec.loader.exec_module(module)
+
+
+mount_source_kernels()
