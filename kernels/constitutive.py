@@ -9,6 +9,7 @@ hardening law k(e) = tau0 + H e + (tinf - tau0)(1 - exp(-delta e)) (P-40).
 
 import warp as wp
 
+from warp_sph.kernels.particles import Particles, rows
 from warp_sph.kernels.tensor import deviator, frobenius, identity3
 
 wp.set_module_options({"enable_backward": False})
@@ -120,17 +121,8 @@ def material_point_update(
 
 @wp.kernel
 def piola_stress(
-    f: wp.array(dtype=wp.mat33d),
-    f_n: wp.array(dtype=wp.mat33d),
-    j: wp.array(dtype=wp.float64),
-    J_n: wp.array(dtype=wp.float64),
-    bbar_n: wp.array(dtype=wp.mat33d),
-    e_n: wp.array(dtype=wp.float64),
+    ps: Particles,
     m: MaterialParams,
-    L: wp.array(dtype=wp.mat33d),
-    P: wp.array(dtype=wp.mat33d),
-    PL: wp.array(dtype=wp.mat33d),
-    p: wp.array(dtype=wp.float64),
 ):
     """Stage stress: first Piola P = (tau / J_n) f^-T w.r.t. the reference [Pa], P L_a [Pa] (L_a the correction
     matrix: the flux pass gathers it once per neighbour), and p [Pa].
@@ -138,10 +130,16 @@ def piola_stress(
     The trial state comes from the history at t_n and the increment f f_n^-1 over the step.
     """
     a = wp.tid()
-    fa = f[a]
-    J = j[a] * J_n[a]
-    tau, bbar, e = kirchhoff_update(fa * wp.inverse(f_n[a]), J, bbar_n[a], e_n[a], m)
-    Pa = (tau / J_n[a]) * wp.transpose(wp.inverse(fa))
-    P[a] = Pa
-    PL[a] = Pa * L[a]
-    p[a] = volumetric_pressure(J, m)
+    fa = ps.f[a]
+    J = ps.j[a] * ps.J[a]
+    tau, bbar, e = kirchhoff_update(fa * wp.inverse(ps.f_n[a]), J, ps.bbar_e[a], ps.e_p[a], m)
+    Pa = (tau / ps.J[a]) * wp.transpose(wp.inverse(fa))
+    ps.P[a] = Pa
+    ps.PL[a] = Pa * ps.L[a]
+    ps.p[a] = volumetric_pressure(J, m)
+
+
+def eval_piola_stress(ps: Particles, mat: MaterialParams) -> None:
+    """First Piola stress P [Pa], the corrected stress P L [Pa] and the pressure p [Pa] of every particle, from the
+    history frozen at t_n and the stage's f, j (METHOD.md §5)."""
+    wp.launch(piola_stress, dim=rows(ps), inputs=[ps, mat])

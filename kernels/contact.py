@@ -20,6 +20,7 @@ import warp as wp
 
 from warp_sph.kernels.constitutive import MaterialParams, yield_stress
 from warp_sph.kernels.mirror import MirrorPlanes, has_die_plane
+from warp_sph.kernels.particles import Particles, rows
 
 wp.set_module_options({"enable_backward": False})
 
@@ -444,3 +445,95 @@ def die_flat_radius(die0: MeshDie, die1: MeshDie, radius: wp.float64, X: wp.arra
             else:
                 rho = flat_radius(die1, c, planes.die_normal[a, slot], cap, tol, useful)
         planes.die_flat[a, slot] = rho
+
+
+def eval_tresca_capacity(m_factor: float, bdt: float, mat: MaterialParams, ps: Particles, cap: wp.array) -> None:
+    """The Tresca limit on each particle's sliding velocity change in a stage of B dt = ``bdt`` [s] [m/s]."""
+    wp.launch(tresca_capacity, dim=rows(ps), inputs=[m_factor, bdt, mat, ps.mass, ps.V, ps.e_p, cap])
+
+
+def eval_die_contact(
+    die: "PlaneDie | MeshDie",
+    gap: float,
+    weight_over_bdt: float,
+    weight_over_b: float,
+    ps: Particles,
+    tresca_cap: wp.array,
+    die_force: wp.array,
+) -> None:
+    """Kinematic contact of every particle with one die (gap [m]); its force [N] into ``die_force``, work and
+    dissipation [J] into the particles' ledger."""
+    wp.launch(
+        die_contact,
+        dim=rows(ps),
+        inputs=[
+            die,
+            wp.float64(gap),
+            wp.float64(weight_over_bdt),
+            wp.float64(weight_over_b),
+            ps.mass,
+            tresca_cap,
+            ps.v_n,
+            ps.v,
+            ps.x,
+            die_force,
+            ps.die_work,
+            ps.contact_dissipation,
+        ],
+    )
+
+
+def eval_ghost_die_update(
+    weight: float,
+    work_weight: float,
+    dt: wp.array,
+    ghost_force: wp.array,
+    ghost_power: wp.array,
+    die_force: wp.array,
+    work: wp.array,
+) -> None:
+    """A ghost die's force [N] and work [J] after a stage (:func:`ghost_die_update`)."""
+    wp.launch(
+        ghost_die_update,
+        dim=ghost_force.shape[0],
+        inputs=[weight, work_weight, dt, ghost_force, ghost_power, die_force, work],
+    )
+
+
+def eval_ghost_die_friction(
+    die: PlaneDie, weight_over_bdt: float, weight_over_b: float, bdt: float, mat: MaterialParams, s: FrictionArrays
+) -> None:
+    """Friction of a flat ghost die on the particles its ghosts press onto it (:func:`ghost_friction`)."""
+    wp.launch(
+        ghost_die_friction,
+        dim=s.mass.shape[0],
+        inputs=[die, wp.float64(weight_over_bdt), wp.float64(weight_over_b), wp.float64(bdt), mat, s],
+    )
+
+
+def eval_ghost_mesh_die_friction(
+    die: MeshDie,
+    slot: int,
+    planes: MirrorPlanes,
+    weight_over_bdt: float,
+    weight_over_b: float,
+    bdt: float,
+    mat: MaterialParams,
+    s: FrictionArrays,
+) -> None:
+    """Friction of ghost mesh die ``slot`` on the particles with a tangent plane on it (:func:`ghost_friction`)."""
+    wp.launch(
+        ghost_mesh_die_friction,
+        dim=s.mass.shape[0],
+        inputs=[die, slot, planes, wp.float64(weight_over_bdt), wp.float64(weight_over_b), wp.float64(bdt), mat, s],
+    )
+
+
+def eval_die_tangent_planes(die: MeshDie, slot: int, reach: float, X: wp.array, planes: MirrorPlanes) -> None:
+    """Tangent planes of ghost mesh die ``slot`` for the particles at X [m] within ``reach`` [m] of it."""
+    wp.launch(die_tangent_planes, dim=X.shape[0], inputs=[die, slot, reach, X, planes])
+
+
+def eval_die_flat_radius(die0: MeshDie, die1: MeshDie, radius: float, X: wp.array, planes: MirrorPlanes) -> None:
+    """The radii about each tangent plane's point within which its die is that plane (:func:`die_flat_radius`)."""
+    wp.launch(die_flat_radius, dim=X.shape[0], inputs=[die0, die1, radius, X, planes])

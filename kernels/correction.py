@@ -12,6 +12,8 @@ pairs into stiff springs: measured, a particle 0.9 of the support from a corner 
 import warp as wp
 
 from warp_sph.kernels.mirror import MirrorPlanes, image_point, neighbour_index
+from warp_sph.kernels.neighbour_list import NeighbourList
+from warp_sph.kernels.particles import Particles, rows
 from warp_sph.kernels.sph import wendland_c2_grad
 from warp_sph.kernels.tensor import frobenius, identity3
 
@@ -29,19 +31,12 @@ def regularised_inverse(M: wp.mat33d, cond_limit: wp.float64) -> wp.mat33d:
 
 @wp.kernel
 def correction_matrix(
-    X: wp.array(dtype=wp.vec3d),
-    K: wp.array(dtype=wp.vec3d),
-    V: wp.array(dtype=wp.float64),
-    stretch: wp.array(dtype=wp.vec3d),
+    ps: Particles,
     graded: wp.int32,
-    neighbours: wp.array2d(dtype=wp.int32),
-    count: wp.array(dtype=wp.int32),
+    nl: NeighbourList,
     planes: MirrorPlanes,
     h: wp.float64,
     cond_limit: wp.float64,
-    L: wp.array(dtype=wp.mat33d),
-    cond: wp.array(dtype=wp.float64),
-    min_distance: wp.array(dtype=wp.float64),
     n_regularised: wp.array(dtype=wp.int32),
 ):
     """L_a, its Frobenius condition number |M||L|, and min_b |X_a - X_b| [m].
@@ -53,24 +48,24 @@ def correction_matrix(
     force-free inside the body (the pair sums of kernels/fluxes.py then cancel as on a uniform lattice; with M
     from the X differences they would not, by ~6% of the stress over the ramp at r0/8, measured)."""
     a = wp.tid()
-    xa = X[a]
-    ka = K[a]
+    xa = ps.X[a]
+    ka = ps.K[a]
     M = wp.mat33d()
     dmin = wp.float64(1.0e30)
-    for k in range(count[a]):
-        e = neighbours[a, k]
+    for k in range(nl.count[a]):
+        e = nl.entries[a, k]
         b = neighbour_index(e)
-        d = xa - image_point(e, a, X[b], planes)
+        d = xa - image_point(e, a, ps.X[b], planes)
         dk = d
         if graded != 0:  # the kernel coordinates (on a uniform lattice they are X)
-            dk = ka - image_point(e, a, K[b], planes)
-        M += V[b] * wp.outer(wendland_c2_grad(dk, h), -dk)
+            dk = ka - image_point(e, a, ps.K[b], planes)
+        M += ps.W[b] * wp.outer(wendland_c2_grad(dk, h), -dk)
         dmin = wp.min(dmin, wp.length(d))
-    min_distance[a] = dmin
+    ps.min_distance[a] = dmin
     norm_m = frobenius(M)
-    if norm_m == wp.float64(0.0) or count[a] < MIN_SUPPORT:
-        L[a] = wp.mat33d()
-        cond[a] = wp.float64(1.0e30)
+    if norm_m == wp.float64(0.0) or nl.count[a] < MIN_SUPPORT:
+        ps.L[a] = wp.mat33d()
+        ps.cond[a] = wp.float64(1.0e30)
         wp.atomic_add(n_regularised, 0, 1)
         return
     # |det M| against |M|^3 / cond_limit^3 detects near-singular M before inverting it
@@ -85,25 +80,42 @@ def correction_matrix(
         c = norm_m * frobenius(inv)
         wp.atomic_add(n_regularised, 0, 1)
     if graded != 0:
-        st = stretch[a]
+        st = ps.stretch[a]
         inv = wp.diag(wp.vec3d(wp.float64(1.0) / st[0], wp.float64(1.0) / st[1], wp.float64(1.0) / st[2])) * inv
-    L[a] = inv
-    cond[a] = c
+    ps.L[a] = inv
+    ps.cond[a] = c
 
 
 @wp.kernel
 def pair_min_distance(
-    x: wp.array(dtype=wp.vec3d),
-    neighbours: wp.array2d(dtype=wp.int32),
-    count: wp.array(dtype=wp.int32),
+    ps: Particles,
+    nl: NeighbourList,
     planes: MirrorPlanes,
-    min_distance: wp.array(dtype=wp.float64),
 ):
     """min_b |x_a - x_b| over the (fixed) neighbour list in the current configuration [m] (CFL)."""
     a = wp.tid()
-    xa = x[a]
+    xa = ps.x_n[a]
     dmin = wp.float64(1.0e30)
-    for k in range(count[a]):
-        e = neighbours[a, k]
-        dmin = wp.min(dmin, wp.length(xa - image_point(e, a, x[neighbour_index(e)], planes)))
-    min_distance[a] = dmin
+    for k in range(nl.count[a]):
+        e = nl.entries[a, k]
+        dmin = wp.min(dmin, wp.length(xa - image_point(e, a, ps.x_n[neighbour_index(e)], planes)))
+    ps.min_distance[a] = dmin
+
+
+def eval_correction_matrices(
+    ps: Particles,
+    graded: int,
+    nl: NeighbourList,
+    planes: MirrorPlanes,
+    h: float,
+    cond_limit: float,
+    n_regularised: wp.array,
+) -> None:
+    """Correction matrices L_a, cond(L_a) and the nearest-neighbour distances [m] of the reference; the count of
+    regularised L_a is added to ``n_regularised[0]`` (h the smoothing length [m])."""
+    wp.launch(correction_matrix, dim=rows(ps), inputs=[ps, graded, nl, planes, h, cond_limit, n_regularised])
+
+
+def eval_pair_min_distance(ps: Particles, nl: NeighbourList, planes: MirrorPlanes) -> None:
+    """Nearest-neighbour distances [m] at t_n over the fixed neighbour lists (the CFL length between references)."""
+    wp.launch(pair_min_distance, dim=rows(ps), inputs=[ps, nl, planes])

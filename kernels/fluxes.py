@@ -22,6 +22,8 @@ from warp_sph.kernels.mirror import (
     image_velocity,
     neighbour_index,
 )
+from warp_sph.kernels.neighbour_list import NeighbourList
+from warp_sph.kernels.particles import Particles, rows
 from warp_sph.kernels.sph import wendland_c2_grad
 from warp_sph.kernels.tensor import tensor_cross
 
@@ -103,24 +105,13 @@ def add_flux_sums(s: FluxSums, t: FluxSums) -> FluxSums:
 
 @wp.kernel
 def flux_sum_lanes(
-    X: wp.array(dtype=wp.vec3d),
-    K: wp.array(dtype=wp.vec3d),
-    V: wp.array(dtype=wp.float64),
-    W: wp.array(dtype=wp.float64),
+    ps: Particles,
     graded: wp.int32,
-    J_n: wp.array(dtype=wp.float64),
-    L: wp.array(dtype=wp.mat33d),
-    neighbours: wp.array2d(dtype=wp.int32),
-    count: wp.array(dtype=wp.int32),
+    nl: NeighbourList,
     planes: MirrorPlanes,
     h_smooth: wp.float64,
     waves: WaveSpeeds,
     stab: Stabilisation,
-    v: wp.array(dtype=wp.vec3d),
-    PL: wp.array(dtype=wp.mat33d),
-    p: wp.array(dtype=wp.float64),
-    grad_v: wp.array(dtype=wp.mat33d),
-    grad_p: wp.array(dtype=wp.vec3d),
     lanes: wp.int32,
     partial: wp.array2d(dtype=FluxSums),
 ):
@@ -132,32 +123,32 @@ def flux_sum_lanes(
     geometry (reconstruction, normal) on X; W are the kernel volumes of a graded lattice (``graded`` = 1; on a
     uniform one W = V and ``graded`` = 0)."""
     a, lane = wp.tid()
-    xa = X[a]
-    ka = K[a]
-    Va = V[a]
-    Wa = W[a]
-    La = L[a]
-    PLa = PL[a]
-    va = v[a]
-    pa = p[a]
-    Ga = grad_v[a]
-    gpa = grad_p[a]
-    rho_a = waves.rho0 / J_n[a]
+    xa = ps.X[a]
+    ka = ps.K[a]
+    Va = ps.V[a]
+    Wa = ps.W[a]
+    La = ps.L[a]
+    PLa = ps.PL[a]
+    va = ps.v[a]
+    pa = ps.p[a]
+    Ga = ps.grad_v[a]
+    gpa = ps.grad_p[a]
+    rho_a = waves.rho0 / ps.J[a]
     half_lin = wp.float64(0.5) * stab.linear
     s = FluxSums()
-    for k in range(lane, count[a], lanes):
-        e = neighbours[a, k]
+    for k in range(lane, nl.count[a], lanes):
+        e = nl.entries[a, k]
         b = neighbour_index(e)
-        dX = image_point(e, a, X[b], planes) - xa
-        Vb = V[b]
+        dX = image_point(e, a, ps.X[b], planes) - xa
+        Vb = ps.V[b]
         dK = -dX  # the kernel on the kernel coordinates: on a uniform lattice they are X (no second load)
         Wb = Wa
         if graded != 0:
-            dK = ka - image_point(e, a, K[b], planes)
-            Wb = W[b]
+            dK = ka - image_point(e, a, ps.K[b], planes)
+            Wb = ps.W[b]
         gw = wendland_c2_grad(dK, h_smooth)
-        Lb = image_tensor(e, a, L[b], planes)
-        pair = pair_sum(Va, Vb, Wa, Wb, PLa, image_tensor(e, a, PL[b], planes), gw, graded)
+        Lb = image_tensor(e, a, ps.L[b], planes)
+        pair = pair_sum(Va, Vb, Wa, Wb, PLa, image_tensor(e, a, ps.PL[b], planes), gw, graded)
         s.central += pair
         pair_up = wp.vec3d()
         if stab.momentum != 0 or stab.volume != 0:
@@ -166,14 +157,14 @@ def flux_sum_lanes(
                 gs_norm = (Va * Vb) * wp.length((La + Lb) * gw)
             else:
                 gs_norm = wp.length(pair_sum(Va, Vb, Wa, Wb, La, Lb, gw, graded))
-            rho_ave = wp.float64(0.5) * (rho_a + waves.rho0 / J_n[b])
+            rho_ave = wp.float64(0.5) * (rho_a + waves.rho0 / ps.J[b])
             if stab.momentum != 0:
-                vb = image_velocity(e, a, v[b], planes) - half_lin * (image_tensor(e, a, grad_v[b], planes) * dX)
+                vb = image_velocity(e, a, ps.v[b], planes) - half_lin * (image_tensor(e, a, ps.grad_v[b], planes) * dX)
                 jump = vb - (va + half_lin * (Ga * dX))
                 pair_up = momentum_dissipation(gs_norm, rho_ave, wp.normalize(dX), jump, waves)
                 s.upwind += pair_up
             if stab.volume != 0:
-                pb = p[b] - half_lin * wp.dot(image_vector(e, a, grad_p[b], planes), dX)
+                pb = ps.p[b] - half_lin * wp.dot(image_vector(e, a, ps.grad_p[b], planes), dX)
                 jump_p = pb - (pa + half_lin * wp.dot(gpa, dX))
                 s.volume += gs_norm / (wp.float64(2.0) * rho_ave * waves.cp) * jump_p
         side = die_crossing(e, a, planes)
@@ -190,17 +181,7 @@ def flux_sum_lanes(
 def conservation_rates(
     partial: wp.array2d(dtype=FluxSums),
     lanes: wp.int32,
-    V: wp.array(dtype=wp.float64),
-    v: wp.array(dtype=wp.vec3d),
-    p: wp.array(dtype=wp.float64),
-    grad_v: wp.array(dtype=wp.mat33d),
-    f: wp.array(dtype=wp.mat33d),
-    h: wp.array(dtype=wp.mat33d),
-    force: wp.array(dtype=wp.vec3d),
-    upwind_force: wp.array(dtype=wp.vec3d),
-    dh_dt: wp.array(dtype=wp.mat33d),
-    dj_dt: wp.array(dtype=wp.float64),
-    dissipation_rate: wp.array(dtype=wp.float64),
+    ps: Particles,
     ghost_force_lo: wp.array(dtype=wp.vec3d),
     ghost_force_hi: wp.array(dtype=wp.vec3d),
     ghost_power: wp.array(dtype=wp.float64),
@@ -219,12 +200,34 @@ def conservation_rates(
     s = partial[a, 0]
     for i in range(1, lanes):
         s = add_flux_sums(s, partial[a, i])
-    Ga = grad_v[a]
+    Ga = ps.grad_v[a]
     ghost_force_lo[a] = s.ghost_lo
     ghost_force_hi[a] = s.ghost_hi
     ghost_power[a] = s.ghost_power
-    force[a] = s.central + s.upwind
-    upwind_force[a] = s.upwind
-    dh_dt[a] = tensor_cross(f[a], Ga)
-    dj_dt[a] = wp.ddot(h[a], Ga) + s.volume / V[a]
-    dissipation_rate[a] = -(wp.dot(s.upwind, v[a]) + p[a] * s.volume)
+    ps.force[a] = s.central + s.upwind
+    ps.upwind_force[a] = s.upwind
+    ps.dh_dt[a] = tensor_cross(ps.f[a], Ga)
+    ps.dj_dt[a] = wp.ddot(ps.h[a], Ga) + s.volume / ps.V[a]
+    ps.dissipation_rate[a] = -(wp.dot(s.upwind, ps.v[a]) + ps.p[a] * s.volume)
+
+
+def eval_conservation_rates(
+    ps: Particles,
+    graded: int,
+    nl: NeighbourList,
+    planes: MirrorPlanes,
+    h: float,
+    waves: WaveSpeeds,
+    stab: Stabilisation,
+    lanes: int,
+    partial: wp.array,
+    ghost_force_lo: wp.array,
+    ghost_force_hi: wp.array,
+    ghost_power: wp.array,
+) -> None:
+    """Rates of P-18, P-20, P-21 with D^p, D^j: the pair terms on ``lanes`` threads per particle into ``partial``
+    (N, lanes), then force [N], dh/dt, dj/dt [1/s], the upwind dissipation rate [W] and the ghost dies' forces [N]
+    and power [W] (h the smoothing length [m]; ``graded`` 1 on a graded lattice)."""
+    n = rows(ps)
+    wp.launch(flux_sum_lanes, dim=(n, lanes), inputs=[ps, graded, nl, planes, h, waves, stab, lanes, partial])
+    wp.launch(conservation_rates, dim=n, inputs=[partial, lanes, ps, ghost_force_lo, ghost_force_hi, ghost_power])

@@ -7,6 +7,8 @@ V_a df_a/dt = sum_b 1/2 (v_b - v_a) (x) g_ab = V_a (grad v)_a.
 import warp as wp
 
 from warp_sph.kernels.mirror import MirrorPlanes, image_point, image_velocity, neighbour_index
+from warp_sph.kernels.neighbour_list import NeighbourList
+from warp_sph.kernels.particles import Particles, rows
 from warp_sph.kernels.sph import wendland_c2_grad
 
 wp.set_module_options({"enable_backward": False})
@@ -22,15 +24,10 @@ class GradientSums:
 
 @wp.kernel
 def gradient_sum_lanes(
-    K: wp.array(dtype=wp.vec3d),
-    V: wp.array(dtype=wp.float64),
-    L: wp.array(dtype=wp.mat33d),
-    neighbours: wp.array2d(dtype=wp.int32),
-    count: wp.array(dtype=wp.int32),
+    ps: Particles,
+    nl: NeighbourList,
     planes: MirrorPlanes,
     h: wp.float64,
-    v: wp.array(dtype=wp.vec3d),
-    p: wp.array(dtype=wp.float64),
     lanes: wp.int32,
     partial: wp.array2d(dtype=GradientSums),
 ):
@@ -38,17 +35,17 @@ def gradient_sum_lanes(
     particle): lane i sums P-17 for v and p over the neighbours i, i + lanes, ... of a in list order into
     partial[a, i] (the kernel on the kernel coordinates K: X itself on a uniform lattice)."""
     a, lane = wp.tid()
-    ka = K[a]
-    va = v[a]
-    pa = p[a]
-    La = L[a]
+    ka = ps.K[a]
+    va = ps.v[a]
+    pa = ps.p[a]
+    La = ps.L[a]
     s = GradientSums()
-    for k in range(lane, count[a], lanes):
-        e = neighbours[a, k]
+    for k in range(lane, nl.count[a], lanes):
+        e = nl.entries[a, k]
         b = neighbour_index(e)
-        gw = V[b] * (La * wendland_c2_grad(ka - image_point(e, a, K[b], planes), h))
-        s.gv += wp.outer(image_velocity(e, a, v[b], planes) - va, gw)
-        s.gp += (p[b] - pa) * gw
+        gw = ps.W[b] * (La * wendland_c2_grad(ka - image_point(e, a, ps.K[b], planes), h))
+        s.gv += wp.outer(image_velocity(e, a, ps.v[b], planes) - va, gw)
+        s.gp += (ps.p[b] - pa) * gw
     partial[a, lane] = s
 
 
@@ -56,8 +53,7 @@ def gradient_sum_lanes(
 def velocity_and_pressure_gradients(
     partial: wp.array2d(dtype=GradientSums),
     lanes: wp.int32,
-    grad_v: wp.array(dtype=wp.mat33d),
-    grad_p: wp.array(dtype=wp.vec3d),
+    ps: Particles,
 ):
     """grad v [1/s] and grad p [Pa/m] of a in the reference configuration of the step: its lanes' sums added in lane
     order (fixed: deterministic; one lane: its sums as they are)."""
@@ -67,5 +63,15 @@ def velocity_and_pressure_gradients(
     for i in range(1, lanes):
         gv += partial[a, i].gv
         gp += partial[a, i].gp
-    grad_v[a] = gv
-    grad_p[a] = gp
+    ps.grad_v[a] = gv
+    ps.grad_p[a] = gp
+
+
+def eval_gradients(
+    ps: Particles, nl: NeighbourList, planes: MirrorPlanes, h: float, lanes: int, partial: wp.array
+) -> None:
+    """Corrected gradients grad v [1/s] and grad p [Pa/m] (P-17, P-19): the neighbour sums on ``lanes`` threads per
+    particle into ``partial`` (N, lanes), then added in lane order; h the smoothing length [m]."""
+    n = rows(ps)
+    wp.launch(gradient_sum_lanes, dim=(n, lanes), inputs=[ps, nl, planes, h, lanes, partial])
+    wp.launch(velocity_and_pressure_gradients, dim=n, inputs=[partial, lanes, ps])

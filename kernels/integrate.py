@@ -10,6 +10,7 @@ full step (1/6, 1/6, 2/3), so ``reaction`` holds the step-averaged constraint fo
 import warp as wp
 
 from warp_sph.kernels.constitutive import MaterialParams, radial_return, trial_isochoric_left_cauchy_green, yield_stress
+from warp_sph.kernels.particles import Particles, rows
 from warp_sph.kernels.tensor import identity3
 
 wp.set_module_options({"enable_backward": False})
@@ -66,26 +67,8 @@ def enforce_constraints(a: wp.int32, v: wp.vec3d, x: wp.vec3d, c: Constraints):
 def rk_stage_update(
     coef: StageCoefficients,
     dt: wp.array(dtype=wp.float64),
-    mass: wp.array(dtype=wp.float64),
-    v_n: wp.array(dtype=wp.vec3d),
-    x_n: wp.array(dtype=wp.vec3d),
-    f_n: wp.array(dtype=wp.mat33d),
-    h_n: wp.array(dtype=wp.mat33d),
-    j_n: wp.array(dtype=wp.float64),
-    force: wp.array(dtype=wp.vec3d),
-    grad_v: wp.array(dtype=wp.mat33d),
-    dh_dt: wp.array(dtype=wp.mat33d),
-    dj_dt: wp.array(dtype=wp.float64),
-    dissipation_rate: wp.array(dtype=wp.float64),
+    ps: Particles,
     constraints: Constraints,
-    v: wp.array(dtype=wp.vec3d),
-    x: wp.array(dtype=wp.vec3d),
-    f: wp.array(dtype=wp.mat33d),
-    h: wp.array(dtype=wp.mat33d),
-    j: wp.array(dtype=wp.float64),
-    reaction: wp.array(dtype=wp.vec3d),
-    boundary_work: wp.array(dtype=wp.float64),
-    numerical_dissipation: wp.array(dtype=wp.float64),
 ):
     """One SSP-RK3 stage for particle a, in place (each thread owns its particle).
 
@@ -95,85 +78,77 @@ def rk_stage_update(
     A = coef.A
     B = coef.B
     step = dt[0]
-    v_free = A * v_n[a] + B * (v[a] + step * force[a] / mass[a])
-    x_free = A * x_n[a] + B * (x[a] + step * v[a])
-    f[a] = A * f_n[a] + B * (f[a] + step * grad_v[a])
-    h[a] = A * h_n[a] + B * (h[a] + step * dh_dt[a])
-    j[a] = A * j_n[a] + B * (j[a] + step * dj_dt[a])
+    v_free = A * ps.v_n[a] + B * (ps.v[a] + step * ps.force[a] / ps.mass[a])
+    x_free = A * ps.x_n[a] + B * (ps.x[a] + step * ps.v[a])
+    ps.f[a] = A * ps.f_n[a] + B * (ps.f[a] + step * ps.grad_v[a])
+    ps.h[a] = A * ps.h_n[a] + B * (ps.h[a] + step * ps.dh_dt[a])
+    ps.j[a] = A * ps.j_n[a] + B * (ps.j[a] + step * ps.dj_dt[a])
     v_new, x_new = enforce_constraints(a, v_free, x_free, constraints)
-    v[a] = v_new
-    x[a] = x_new
-    reaction[a] = reaction[a] + (coef.W * mass[a] / (B * step)) * (v_new - v_free)
-    boundary_work[a] = boundary_work[a] + (coef.W * mass[a] / B) * wp.dot(v_new - v_free, v_new)
-    numerical_dissipation[a] = numerical_dissipation[a] + coef.W * step * dissipation_rate[a]
+    ps.v[a] = v_new
+    ps.x[a] = x_new
+    ps.reaction[a] = ps.reaction[a] + (coef.W * ps.mass[a] / (B * step)) * (v_new - v_free)
+    ps.boundary_work[a] = ps.boundary_work[a] + (coef.W * ps.mass[a] / B) * wp.dot(v_new - v_free, v_new)
+    ps.numerical_dissipation[a] = ps.numerical_dissipation[a] + coef.W * step * ps.dissipation_rate[a]
 
 
 @wp.kernel
 def commit_step(
     m: MaterialParams,
-    V0: wp.array(dtype=wp.float64),
-    x: wp.array(dtype=wp.vec3d),
-    v: wp.array(dtype=wp.vec3d),
-    f: wp.array(dtype=wp.mat33d),
-    h: wp.array(dtype=wp.mat33d),
-    j: wp.array(dtype=wp.float64),
-    x_n: wp.array(dtype=wp.vec3d),
-    v_n: wp.array(dtype=wp.vec3d),
-    f_n: wp.array(dtype=wp.mat33d),
-    h_n: wp.array(dtype=wp.mat33d),
-    j_n: wp.array(dtype=wp.float64),
-    bbar_e: wp.array(dtype=wp.mat33d),
-    e_p: wp.array(dtype=wp.float64),
-    plastic_work: wp.array(dtype=wp.float64),
+    ps: Particles,
 ):
     """End of step: history from u^{n+1} (increment f f_n^-1, METHOD.md §5), and u^{n+1} becomes u^n.
 
     The plastic work V0 int tau : d^p = V0 int k(e) de [J] grows by the trapezoidal rule.
     """
     a = wp.tid()
-    fa = f[a]
-    s, bbar, e = radial_return(trial_isochoric_left_cauchy_green(fa * wp.inverse(f_n[a]), bbar_e[a]), e_p[a], m)
-    e_n = e_p[a]
+    fa = ps.f[a]
+    s, bbar, e = radial_return(
+        trial_isochoric_left_cauchy_green(fa * wp.inverse(ps.f_n[a]), ps.bbar_e[a]), ps.e_p[a], m
+    )
+    e_n = ps.e_p[a]
     if e > e_n:
         k_mid = wp.float64(0.5) * (yield_stress(e_n, m) + yield_stress(e, m))
-        plastic_work[a] = plastic_work[a] + V0[a] * k_mid * (e - e_n)
-    bbar_e[a] = bbar
-    e_p[a] = e
-    x_n[a] = x[a]
-    v_n[a] = v[a]
-    f_n[a] = fa
-    h_n[a] = h[a]
-    j_n[a] = j[a]
+        ps.plastic_work[a] = ps.plastic_work[a] + ps.V0[a] * k_mid * (e - e_n)
+    ps.bbar_e[a] = bbar
+    ps.e_p[a] = e
+    ps.x_n[a] = ps.x[a]
+    ps.v_n[a] = ps.v[a]
+    ps.f_n[a] = fa
+    ps.h_n[a] = ps.h[a]
+    ps.j_n[a] = ps.j[a]
 
 
 @wp.kernel
 def update_reference(
-    V0: wp.array(dtype=wp.float64),
-    X: wp.array(dtype=wp.vec3d),
-    x_n: wp.array(dtype=wp.vec3d),
-    F: wp.array(dtype=wp.mat33d),
-    H: wp.array(dtype=wp.mat33d),
-    J: wp.array(dtype=wp.float64),
-    V: wp.array(dtype=wp.float64),
-    f: wp.array(dtype=wp.mat33d),
-    h: wp.array(dtype=wp.mat33d),
-    j: wp.array(dtype=wp.float64),
-    f_n: wp.array(dtype=wp.mat33d),
-    h_n: wp.array(dtype=wp.mat33d),
-    j_n: wp.array(dtype=wp.float64),
+    ps: Particles,
 ):
     """New reference = the configuration at t_n: F = f F, H = h H, J = j J (P-10), V = J V0, X = x_n,
     and the incremental maps back to f = h = I, j = 1."""
     a = wp.tid()
-    F[a] = f_n[a] * F[a]
-    H[a] = h_n[a] * H[a]
-    Jn = j_n[a] * J[a]
-    J[a] = Jn
-    V[a] = Jn * V0[a]
-    X[a] = x_n[a]
-    f[a] = identity3()
-    h[a] = identity3()
-    j[a] = wp.float64(1.0)
-    f_n[a] = identity3()
-    h_n[a] = identity3()
-    j_n[a] = wp.float64(1.0)
+    ps.F[a] = ps.f_n[a] * ps.F[a]
+    ps.H[a] = ps.h_n[a] * ps.H[a]
+    Jn = ps.j_n[a] * ps.J[a]
+    ps.J[a] = Jn
+    ps.V[a] = Jn * ps.V0[a]
+    ps.X[a] = ps.x_n[a]
+    ps.f[a] = identity3()
+    ps.h[a] = identity3()
+    ps.j[a] = wp.float64(1.0)
+    ps.f_n[a] = identity3()
+    ps.h_n[a] = identity3()
+    ps.j_n[a] = wp.float64(1.0)
+
+
+def eval_stage_update(coef: StageCoefficients, dt: wp.array, ps: Particles, constraints: Constraints) -> None:
+    """One SSP-RK3 stage of every particle with the constraints (P-27..29, §6); dt [s] on the device."""
+    wp.launch(rk_stage_update, dim=rows(ps), inputs=[coef, dt, ps, constraints])
+
+
+def eval_commit(mat: MaterialParams, ps: Particles) -> None:
+    """End of the step: the history from u^{n+1}; u^{n+1} becomes u^n."""
+    wp.launch(commit_step, dim=rows(ps), inputs=[mat, ps])
+
+
+def eval_update_reference(ps: Particles) -> None:
+    """The configuration at t_n becomes the reference: F, H, J, V, X; f = h = I, j = 1."""
+    wp.launch(update_reference, dim=rows(ps), inputs=[ps])

@@ -29,6 +29,7 @@ from warp_sph.kernels.mirror import (
     reflect_point,
     reflection_signs,
 )
+from warp_sph.kernels.neighbour_list import NeighbourList
 
 wp.set_module_options({"enable_backward": False})
 
@@ -47,9 +48,7 @@ def build_neighbour_list(
     X: wp.array(dtype=wp.vec3d),
     radius: wp.float64,
     planes: MirrorPlanes,
-    capacity: wp.int32,
-    neighbours: wp.array2d(dtype=wp.int32),
-    count: wp.array(dtype=wp.int32),
+    nl: NeighbourList,
     max_count: wp.array(dtype=wp.int32),
 ):
     """All particles and mirror images b != a with |X_a - X_b| < radius (the support 2h) [m].
@@ -74,10 +73,10 @@ def build_neighbour_list(
                 while wp.hash_grid_query_next(query, b):
                     d = wp.length(X[b] - q)
                     if d < radius and d > tiny:
-                        if n < capacity:
-                            neighbours[a, n] = pack_neighbour(b, code)
+                        if n < nl.capacity:
+                            nl.entries[a, n] = pack_neighbour(b, code)
                         n += 1
-    count[a] = wp.min(n, capacity)
+    nl.count[a] = wp.min(n, nl.capacity)
     wp.atomic_max(max_count, 0, n)
 
 
@@ -87,11 +86,8 @@ def select_neighbours(
     X_built: wp.array(dtype=wp.vec3d),
     radius: wp.float64,
     planes: MirrorPlanes,
-    candidates: wp.array2d(dtype=wp.int32),
-    candidate_count: wp.array(dtype=wp.int32),
-    capacity: wp.int32,
-    neighbours: wp.array2d(dtype=wp.int32),
-    count: wp.array(dtype=wp.int32),
+    candidates: NeighbourList,
+    nl: NeighbourList,
     max_count: wp.array(dtype=wp.int32),
     minus_displacement: wp.array(dtype=wp.float64),
 ):
@@ -103,14 +99,14 @@ def select_neighbours(
     xa = X[a]
     n = int(0)
     tiny = wp.float64(1.0e-9) * radius
-    for k in range(candidate_count[a]):
-        e = candidates[a, k]
+    for k in range(candidates.count[a]):
+        e = candidates.entries[a, k]
         d = wp.length(image_point(e, a, X[neighbour_index(e)], planes) - xa)
         if d < radius and d > tiny:
-            if n < capacity:
-                neighbours[a, n] = e
+            if n < nl.capacity:
+                nl.entries[a, n] = e
             n += 1
-    count[a] = wp.min(n, capacity)
+    nl.count[a] = wp.min(n, nl.capacity)
     wp.atomic_max(max_count, 0, n)
     minus_displacement[a] = -wp.length(xa - X_built[a])
 
@@ -185,9 +181,7 @@ def append_die_images(
     planes: MirrorPlanes,
     die0: MeshDie,
     die1: MeshDie,
-    capacity: wp.int32,
-    neighbours: wp.array2d(dtype=wp.int32),
-    count: wp.array(dtype=wp.int32),
+    nl: NeighbourList,
     max_count: wp.array(dtype=wp.int32),
 ):
     """Append the images across ghost mesh dies to the lists of :func:`build_neighbour_list`: for a particle a,
@@ -197,9 +191,50 @@ def append_die_images(
     a = wp.tid()
     if planes.die_planes[a] == 0:
         return
-    n = count[a]
+    n = nl.count[a]
     for slot in range(planes.mesh_dies):
         if has_die_plane(planes, a, slot):
-            n = append_images_across_plane(a, slot, n, grid, X, radius, planes, die0, die1, capacity, neighbours)
-    count[a] = wp.min(n, capacity)
+            n = append_images_across_plane(a, slot, n, grid, X, radius, planes, die0, die1, nl.capacity, nl.entries)
+    nl.count[a] = wp.min(n, nl.capacity)
     wp.atomic_max(max_count, 0, n)
+
+
+def eval_neighbour_list(
+    grid: wp.uint64, X: wp.array, radius: float, planes: MirrorPlanes, nl: NeighbourList, max_count: wp.array
+) -> None:
+    """The lists of all particles and mirror images within ``radius`` [m] of each X_a [m], from the hash grid built
+    on X; the largest true count into ``max_count[0]`` (preset to 0)."""
+    wp.launch(build_neighbour_list, dim=X.shape[0], inputs=[grid, X, radius, planes, nl, max_count])
+
+
+def eval_select_neighbours(
+    X: wp.array,
+    X_built: wp.array,
+    radius: float,
+    planes: MirrorPlanes,
+    candidates: NeighbourList,
+    nl: NeighbourList,
+    max_count: wp.array,
+    minus_displacement: wp.array,
+) -> None:
+    """The lists within ``radius`` [m] selected from the Verlet candidates, and -|X_a - X_built[a]| [m]."""
+    wp.launch(
+        select_neighbours,
+        dim=X.shape[0],
+        inputs=[X, X_built, radius, planes, candidates, nl, max_count, minus_displacement],
+    )
+
+
+def eval_die_images(
+    grid: wp.uint64,
+    X: wp.array,
+    radius: float,
+    planes: MirrorPlanes,
+    die0: MeshDie,
+    die1: MeshDie,
+    nl: NeighbourList,
+    max_count: wp.array,
+) -> None:
+    """Append the images across the particles' ghost-mesh-die tangent planes to the lists
+    (:func:`append_die_images`)."""
+    wp.launch(append_die_images, dim=X.shape[0], inputs=[grid, X, radius, planes, die0, die1, nl, max_count])

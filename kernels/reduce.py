@@ -62,3 +62,25 @@ def gather_rows(src: wp.array(dtype=Any), order: wp.array(dtype=wp.int32), dst: 
     """dst[i] = src[order[i]]: a permutation of per-particle rows (the particle order of Simulation.reorder)."""
     i = wp.tid()
     dst[i] = src[order[i]]
+
+
+def eval_chunk_sum(q: wp.array, chunk: int, partial: wp.array) -> None:
+    """Sums of ``q`` over fixed chunks of ``chunk`` rows into ``partial`` (one row a chunk)."""
+    wp.launch(chunk_sum, dim=partial.shape[0], inputs=[q, q.shape[0], chunk, partial])
+
+
+def eval_chunk_min(q: wp.array, chunk: int, partial: wp.array) -> None:
+    """Minima of ``q`` over fixed chunks of ``chunk`` rows into ``partial`` (one row a chunk)."""
+    wp.launch(chunk_min, dim=partial.shape[0], inputs=[q, q.shape[0], chunk, partial])
+
+
+def eval_cfl_time_step(
+    partial_min: wp.array, alpha: float, cp: float, dt_max: float, length_floor: float, dt: wp.array
+) -> None:
+    """dt [s] of P-30 into ``dt[0]`` from the chunk minima of the nearest-neighbour distances [m]."""
+    wp.launch(cfl_time_step, dim=1, inputs=[partial_min, partial_min.shape[0], alpha, cp, dt_max, length_floor, dt])
+
+
+def eval_gather_rows(src: wp.array, order: wp.array, dst: wp.array) -> None:
+    """dst[i] = src[order[i]] for every row."""
+    wp.launch(gather_rows, dim=order.shape[0], inputs=[src, order, dst])

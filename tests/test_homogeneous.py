@@ -32,7 +32,7 @@ def test_homogeneous_stretch_patch(copper):
     assert np.abs(P).max() > 1e5, "the patch is stressed (test is not trivial)"
     # h = cof f (exact here since grad v is constant through each step)
     sim.update_neighbours()
-    for stage, (A, B, W, _te, _to) in enumerate(ws.stepper.SSP_RK3):
+    for stage, (A, B, W, _te, _to) in enumerate(ws.solver.SSP_RK3):
         sim._stress()
         sim._gradients()
         sim._rates()

@@ -43,7 +43,7 @@ def test_memory_estimate_covers_the_allocations(copper):
     sim = ws.Simulation(ws.Scene(body, copper))
     allocated = sum(a.capacity for a in sim.state.numpy_arrays())
     allocated += sim.neighbours.capacity + sim.count.capacity
-    estimate = ws.stepper.estimate_device_bytes(sim.n, sim.capacity)
+    estimate = ws.solver.estimate_device_bytes(sim.n, sim.capacity)
     assert allocated <= estimate < 1.3 * allocated + 200_000
 
 

@@ -106,7 +106,7 @@ def test_a_failed_capture_falls_back_to_plain_launches(monkeypatch: pytest.Monke
         def __exit__(self, *exc) -> None:
             return None
 
-    monkeypatch.setattr(ws.stepper.wp, "ScopedCapture", NoCapture)
+    monkeypatch.setattr(ws.solver.integrator.wp, "ScopedCapture", NoCapture)
     with pytest.warns(RuntimeWarning, match="graph capture failed"):
         fallback = _run(scene, True, 4)
     assert fallback._graph is None and fallback._graph_unavailable

@@ -167,7 +167,7 @@ def memory(args: argparse.Namespace) -> None:
     if not wp.get_device(args.device).is_cuda:
         sys.exit("memory: the free-memory check applies to CUDA devices only")
     free = wp.get_device(args.device).free_memory
-    per = ws.stepper.estimate_device_bytes(1_000_000, 96) / 1e6
+    per = ws.solver.estimate_device_bytes(1_000_000, 96) / 1e6
     side = int(round((2.0 * free / per) ** (1 / 3)))
     mat = ws.Material.copper()
     try:
@@ -185,7 +185,7 @@ def memory(args: argparse.Namespace) -> None:
     sim.run(steps=2)
     wp.synchronize_device(args.device)
     used = wp.get_device(args.device).total_memory - wp.get_device(args.device).free_memory
-    estimate = ws.stepper.estimate_device_bytes(sim.n, sim.capacity) / sim.n
+    estimate = ws.solver.estimate_device_bytes(sim.n, sim.capacity) / sim.n
     report = {"ran_particles": sim.n, "steps": 2, "wall_s": time.perf_counter() - t0}
     report.update({"device_bytes_used_per_particle": used / sim.n, "estimate_bytes_per_particle": estimate})
     print(json.dumps(report))

@@ -9,7 +9,7 @@ from warp_sph.material import Material
 from warp_sph.particles import AxialGrading, Body, SymmetryPlane, box, cylinder, from_surface
 from warp_sph.scene import PrescribedVelocity, Scene
 from warp_sph.settings import SolverSettings
-from warp_sph.stepper import Simulation
+from warp_sph.solver import Simulation
 
 __version__ = "0.1.0"
 

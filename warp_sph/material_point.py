@@ -11,7 +11,7 @@ import warp as wp
 
 from warp_sph.kernels import constitutive
 from warp_sph.material import Material
-from warp_sph.stepper import material_params, resolve_device
+from warp_sph.solver import material_params, resolve_device
 
 
 class MaterialPoints:

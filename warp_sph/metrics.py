@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from warp_sph.kernels.mirror import AXES_MASK, CODE_SHIFT, DIE_IMAGE_BIT, DIE_SLOT_BIT, INDEX_MASK, UPPER_SHIFT
-from warp_sph.stepper import Simulation
+from warp_sph.solver import Simulation
 
 
 def _neighbour_positions(sim: Simulation, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

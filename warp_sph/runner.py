@@ -17,7 +17,7 @@ import numpy as np
 
 from warp_sph.errors import InputError, SimulationError
 from warp_sph.io import FrameWriter, HistoryWriter, prepare_output_dir, write_json
-from warp_sph.stepper import Simulation
+from warp_sph.solver import Simulation
 
 
 def common_parser(description: str, dx: float, end_time: float, history_every: int = 10) -> argparse.ArgumentParser:
@@ -170,7 +170,7 @@ def check_common(args: argparse.Namespace) -> None:
         raise InputError(f"--resume: no checkpoint.npz in '{args.out}': give the --out folder of an earlier run.")
     if args.resume:
         check_resume_options(args, args.out / "checkpoint.npz")
-    from warp_sph.stepper import resolve_device
+    from warp_sph.solver import resolve_device
 
     resolve_device(args.device)  # before any work: the device exists
     prepare_output_dir(args.out)  # and the output folder is writable

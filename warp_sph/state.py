@@ -8,6 +8,8 @@ from typing import ClassVar
 import numpy as np
 import warp as wp
 
+from warp_sph.kernels.particles import Particles
+
 
 @dataclass
 class ParticleState:
@@ -114,6 +116,15 @@ class ParticleState:
             dh_dt=mat(np.zeros((n, 3, 3))), dj_dt=sca(np.zeros(n)),
             dissipation_rate=sca(np.zeros(n)), reaction=vec(zeros3),
         )  # fmt: skip
+
+    def struct(self, K: wp.array, W: wp.array, stretch: wp.array) -> Particles:
+        """The kernels' struct of these arrays (the same arrays: updated in place, never reallocated), with the
+        kernel coordinates K [m], kernel volumes W [m^3] and the stretch dX/dK (kernels/particles.py)."""
+        ps = Particles()
+        for f in fields(self):
+            setattr(ps, f.name, getattr(self, f.name))
+        ps.K, ps.W, ps.stretch = K, W, stretch
+        return ps
 
     def numpy_arrays(self) -> list[wp.array]:
         """The device arrays, in field order."""

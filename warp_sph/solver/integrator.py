@@ -1,0 +1,255 @@
+"""Time integration (METHOD.md §4): the CFL time step (P-30) and the three SSP-RK3 stages of a step with the commit,
+launched one by one or replayed from a captured graph."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import warnings
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import warp as wp
+
+from warp_sph.kernels import angular, constitutive, correction, fluxes, gradients, integrate, reduce
+from warp_sph.settings import SolverSettings
+
+if TYPE_CHECKING:
+    from warp_sph.kernels.constitutive import MaterialParams
+    from warp_sph.kernels.particles import Particles
+    from warp_sph.solver.boundaries import Boundaries
+    from warp_sph.solver.device import PhaseTimer
+    from warp_sph.solver.dies import DieSet
+    from warp_sph.solver.neighbours import NeighbourSearch
+    from warp_sph.state import ParticleState
+
+# Shu--Osher SSP-RK3: (A, B, weight in the full step, stage evaluation time / dt, stage output time / dt)
+SSP_RK3 = (
+    (0.0, 1.0, 1.0 / 6.0, 0.0, 1.0),
+    (0.75, 0.25, 1.0 / 6.0, 1.0, 0.5),
+    (1.0 / 3.0, 2.0 / 3.0, 2.0 / 3.0, 0.5, 1.0),
+)
+
+
+@dataclass
+class StepInfo:
+    """What the last step did: time step [s], neighbour counts, and (read from the device only when asked)
+    how many correction matrices L_a of the last neighbour build were regularised."""
+
+    dt: float = 0.0
+    max_neighbours: int = 0
+    capacity: int = 0
+    regrowths: int = 0
+    regularised_counter: wp.array | None = dataclasses.field(default=None, repr=False)
+
+    @property
+    def regularised(self) -> int:
+        """Regularised (or unsupported) L_a of the last neighbour build."""
+        return 0 if self.regularised_counter is None else int(self.regularised_counter.numpy()[0])
+
+
+class TimeStep:
+    """dt = alpha min |x_a - x_b| / c_p (P-30) on the device, then on the host with its fallback and caps.
+
+    Args:
+        settings: cfl, dt_max and the CFL length floor.
+        cp: P-wave speed [m/s].
+        dx: Lattice spacing [m] (the fallback and the die-speed cap).
+        min_spacing: The finest lattice spacing [m] (the length floor's unit).
+        chunk: Rows of a chunk of the deterministic minimum.
+        n_chunks: Number of chunks.
+    """
+
+    def __init__(
+        self, settings: SolverSettings, cp: float, dx: float, min_spacing: float, chunk: int, n_chunks: int
+    ) -> None:
+        self.settings, self.cp, self.dx, self.min_spacing, self.chunk = settings, cp, dx, min_spacing, chunk
+        self.partial_min = wp.zeros(n_chunks, dtype=wp.float64)
+        self.dt = wp.zeros(1, dtype=wp.float64)  # [s], read by the stages on the device
+
+    def queue(self, min_distance: wp.array) -> None:
+        """dt of P-30 from the nearest-neighbour distances [m] into :attr:`dt`, on the device."""
+        s = self.settings
+        reduce.eval_chunk_min(min_distance, self.chunk, self.partial_min)
+        reduce.eval_cfl_time_step(self.partial_min, s.cfl, self.cp, s.dt_max, s.cfl_length_floor * self.min_spacing,
+                                  self.dt)  # fmt: skip
+
+    def finish(self, die_speed: float) -> float:
+        """dt [s] on the host, a fallback where P-30 gives none, capped by dt_max and the largest die speed [m/s]."""
+        dt = float(self.dt.numpy()[0])
+        if not (dt > 0 and math.isfinite(dt)):
+            dt = self.settings.dt_max if math.isfinite(self.settings.dt_max) else self.settings.cfl * self.dx / self.cp
+            self.dt.fill_(dt)
+        # no die may move more than dx/4 in a step (it would tunnel through the contact gap of dx/2)
+        if die_speed > 0 and dt * die_speed > 0.25 * self.dx:
+            dt = 0.25 * self.dx / die_speed
+            self.dt.fill_(dt)
+        return dt
+
+
+class Integrator:
+    """The stages of a step: per stage (1) stress from the frozen history, (2) the gradient pass, (3) the flux pass
+    with the ghost dies' forces, (4) the angular-momentum projection, (5) the RK update with the constraints and
+    the die contact; then the commit (on the current device).
+
+    Args:
+        ps: The particle arrays.
+        state: The particle state (its arrays are those of ``ps``).
+        params: The material.
+        settings: The solver settings (stabilisation, lanes, projection, graph capture).
+        h: Smoothing length [m].
+        graded: 1 on a graded lattice (kernel coordinates apart from X), else 0.
+        search: The neighbour lists.
+        boundaries: Mirror planes and the stages' constraints.
+        dies: The die set.
+        time_step: The device time step.
+        chunk: Rows of a chunk of the angular projection's moments.
+        n_chunks: Number of chunks.
+        timer: Phase timing.
+        device: The Warp device (graph capture).
+    """
+
+    def __init__(
+        self,
+        ps: Particles,
+        state: ParticleState,
+        params: MaterialParams,
+        settings: SolverSettings,
+        h: float,
+        graded: int,
+        search: NeighbourSearch,
+        boundaries: Boundaries,
+        dies: DieSet,
+        time_step: TimeStep,
+        chunk: int,
+        n_chunks: int,
+        timer: PhaseTimer,
+        device: str,
+    ) -> None:
+        self.ps, self.state, self.params, self.settings, self.h, self.graded = ps, state, params, settings, h, graded
+        self.search, self.boundaries, self.dies, self.time_step = search, boundaries, dies, time_step
+        self.chunk, self.n_chunks, self.timer, self.device = chunk, n_chunks, timer, device
+        n = state.mass.shape[0]
+        self.waves = fluxes.WaveSpeeds()
+        self.stab = fluxes.Stabilisation()
+        self.stab.momentum = int(settings.momentum_dissipation)
+        self.stab.volume = int(settings.volume_dissipation)
+        self.stab.linear = 1.0 if settings.reconstruction == "linear" else 0.0
+        self.lanes = settings.neighbour_lanes  # threads per particle in the two neighbour passes
+        # the lanes' partial sums (scratch; added in lane order by the kernels that write the gradients and rates)
+        self.gradient_lanes = wp.zeros((n, self.lanes), dtype=gradients.GradientSums)
+        self.flux_lanes = wp.zeros((n, self.lanes), dtype=fluxes.FluxSums)
+        self.angular_sums = angular.AngularSums.zeros(n_chunks)
+        self.graph = None  # the captured stages and commit
+        self._graph_generation = -1  # of the neighbour lists it was captured on
+        self.graph_unavailable = False  # set when this device cannot capture the step (then: plain launches)
+
+    def set_waves(self, rho0: float, cp: float, cs: float) -> None:
+        """Wave speeds of the upwind terms: density [kg/m^3], P- and S-wave speeds [m/s]."""
+        self.waves.rho0, self.waves.cp, self.waves.cs = rho0, cp, cs
+
+    # -- the passes of a stage
+    def stress(self) -> None:
+        """§5: first Piola stress from the history frozen at t_n."""
+        constitutive.eval_piola_stress(self.ps, self.params)
+
+    def gradients(self) -> None:
+        """P-17 / P-19: grad v and grad p."""
+        gradients.eval_gradients(self.ps, self.search.lists, self.boundaries.mirror_planes, self.h, self.lanes,
+                                 self.gradient_lanes)  # fmt: skip
+
+    def rates(self) -> None:
+        """P-18, P-20, P-21 with D^p and D^j, and the ghost dies' pair forces."""
+        fluxes.eval_conservation_rates(self.ps, self.graded, self.search.lists, self.boundaries.mirror_planes, self.h,
+                                       self.waves, self.stab, self.lanes, self.flux_lanes, self.dies.ghost_force["lo"],
+                                       self.dies.ghost_force["hi"], self.dies.ghost_power)  # fmt: skip
+
+    def project_angular_momentum(self) -> None:
+        """§3: the net torque of the upwind force removed."""
+        angular.eval_angular_projection(self.ps, self.chunk, self.n_chunks, self.angular_sums)
+
+    def stage_update(self, stage: int, A: float, B: float, W: float) -> None:
+        """P-27..29 with the constraints (§6) of stage ``stage``: u = A u_n + B (u + dt R(u)), weight W."""
+        coef = integrate.StageCoefficients()
+        coef.A, coef.B, coef.W = A, B, W
+        integrate.eval_stage_update(coef, self.time_step.dt, self.ps, self.boundaries.stage_constraints[stage])
+
+    def commit(self) -> None:
+        """History from u^{n+1}; u^{n+1} becomes u^n."""
+        integrate.eval_commit(self.params, self.ps)
+
+    def update_reference(self) -> None:
+        """F, H, J, V, X of the new reference; f = h = I, j = 1."""
+        integrate.eval_update_reference(self.ps)
+
+    def current_time_step(self) -> None:
+        """dt of P-30 from the current positions over the fixed neighbour lists (between reference updates)."""
+        correction.eval_pair_min_distance(self.ps, self.search.lists, self.boundaries.mirror_planes)
+        self.time_step.queue(self.ps.min_distance)
+
+    # -- a step
+    def stages_and_commit(self, t: float, dt: float) -> None:
+        """The three SSP-RK3 stages and the commit (§4 steps 2-3) of the step from t [s] of length dt [s]."""
+        phase, dies = self.timer, self.dies
+        self.state.reaction.zero_()
+        dies.begin_step()
+        for stage, (A, B, W, t_eval, t_out) in enumerate(SSP_RK3):
+            dies.begin_stage(t + t_eval * dt)  # ghost planes of t_n (the reference), the stage's velocities
+            with phase("stress"):
+                self.stress()  # §5: constitutive update from the history frozen at t_n
+            with phase("gradients"):
+                self.gradients()  # P-17/P-19: grad v, grad p
+            with phase("rates"):
+                self.rates()  # P-18, P-20, P-21 with D^p, D^j
+                dies.book_ghost_forces(W)  # dies by mirror ghosts (§6, the ghost alternative)
+            if self.settings.angular_momentum_projection:
+                with phase("angular"):
+                    self.project_angular_momentum()  # §3
+            with phase("update"):
+                self.stage_update(stage, A, B, W)  # P-27..29 and constraints (§6)
+            if len(dies):
+                with phase("contact"):
+                    dies.advance(A, B, dt, t + t_eval * dt)  # die positions by the same RK stage
+                    dies.contact(t + t_out * dt, W / (B * dt), B * dt, dt)  # §6 rigid dies
+        with phase("commit"):
+            self.commit()  # history from u^{n+1}; u^{n+1} becomes u^n
+        dies.end_step()
+
+    def step(self, t: float, dt: float) -> None:
+        """The stages and the commit of the step from t [s] of length dt [s], from a captured graph where allowed."""
+        if self._graph_eligible():
+            self._launch_graph(t, dt)
+        else:
+            self.stages_and_commit(t, dt)
+
+    def _graph_eligible(self) -> bool:
+        """Whether this step's stages can be replayed from a captured graph: every launch of
+        :meth:`stages_and_commit` then reads only device arrays and values fixed at capture. Moving dies and
+        friction take positions and weights integrated on the host at each stage, so only dies at rest that
+        act through frictionless ghost planes (a rigid wall) allow it; phase profiling times each launch."""
+        if not self.settings.graph or self.timer.profile is not None or self.graph_unavailable:
+            return False
+        return self.dies.graph_safe()
+
+    def _launch_graph(self, t: float, dt: float) -> None:
+        """Replay the stages and the commit from a graph, captured on first use (and after the neighbour
+        lists were reallocated): the same launches in the same order, so the same result to the bit."""
+        if self._graph_generation != self.search.generation:
+            self.graph = None  # a captured step refers to the old lists
+        if self.graph is None:
+            try:
+                with wp.ScopedCapture(device=self.device) as capture:
+                    self.stages_and_commit(t, dt)  # recorded, not run
+            except Exception as err:  # a device or driver that cannot capture: launch one by one from now on
+                self.graph_unavailable = True
+                warnings.warn(
+                    f"graph capture failed on {self.device} ({err}); the step launches its kernels one by one "
+                    "(the same result, more launch overhead). SolverSettings(graph=False) silences this.",
+                    RuntimeWarning,
+                    stacklevel=5,
+                )
+                self.stages_and_commit(t, dt)
+                return
+            self.graph = capture.graph
+            self._graph_generation = self.search.generation
+        wp.capture_launch(self.graph)
