@@ -82,7 +82,7 @@ def bench(
         + ("+morton" if morton else "")
         + (f"+reorder{reorder}" if reorder else ""),
         "verlet_skin": skin,
-        "candidate_builds": sim.candidate_builds,
+        "candidate_builds": sim.neighbour_search.candidate_builds,
         "particles": sim.n,
         "steps": steps,
         "seconds": wall,

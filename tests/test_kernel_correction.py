@@ -21,7 +21,7 @@ def test_corrected_gradient_is_exact_for_linear_fields(name, body, copper):
     X = s.X.numpy().copy()
     # sum_b V_b (X_b - X_a) (x) grad~ w_b(X_a) = I: the gradient of the position field
     s.v.assign(X)
-    sim._gradients()
+    sim.integrator.gradients()
     G = s.grad_v.numpy()
     err = np.abs(G - np.eye(3)).max()
     assert err < 1e-12, f"{name}: max |sum V (X_b - X_a) (x) grad~w - I| = {err:.2e}"
@@ -33,7 +33,7 @@ def test_corrected_gradient_is_exact_for_linear_fields(name, body, copper):
         c = np.array([0.2, -0.1, 0.3])
     s.v.assign(X @ A.T + (0.0 if body.symmetry_planes else 1.0))
     s.p.assign(X @ c + 5.0)
-    sim._gradients()
+    sim.integrator.gradients()
     G, gp = s.grad_v.numpy(), s.grad_p.numpy()
     assert np.abs(G - A).max() < 1e-10 * np.abs(A).max()
     assert np.abs(gp - c).max() < 1e-10 * max(np.abs(c).max(), 1.0)
@@ -59,7 +59,7 @@ def test_graded_lattice_gradients_are_exact_where_the_map_is_linear(copper):
     X = s.X.numpy().copy()
     A = np.diag([0.3, -1.2, 0.7])  # symmetric about the three planes
     s.v.assign(X @ A.T)
-    sim._gradients()
+    sim.integrator.gradients()
     err = np.abs(s.grad_v.numpy() - A).max(axis=(1, 2)) / np.abs(A).max()
     support_k = 2.0 * sim.h  # in kernel coordinates
     xi = body.kernel_positions[:, 2]
@@ -82,7 +82,7 @@ def test_graded_lattice_keeps_a_constant_stress_force_free(copper):
     s.PL.assign(np.einsum("ij,njk->nik", P, s.L.numpy()))
     for arr in (s.v, s.p, s.grad_v, s.grad_p):
         arr.zero_()
-    sim._rates()
+    sim.integrator.rates()
     X = s.X.numpy()
     reach = 2.0 * sim.h + body.dx  # a support beyond the outermost particles: surface forces are real
     inside = (np.hypot(X[:, 0], X[:, 1]) < 3e-3 - reach) & (X[:, 2] < 9e-3 - reach)

@@ -29,9 +29,9 @@ def test_rigid_rotation_gives_no_dissipation_and_no_stress(copper):
     sim = block(copper, lambda x: np.cross(omega, x - x.mean(axis=0)))
     sim.update_neighbours()
     s = sim.state
-    sim._stress()
-    sim._gradients()
-    sim._rates()
+    sim.integrator.stress()
+    sim.integrator.gradients()
+    sim.integrator.rates()
     W = np.array([[0, -omega[2], omega[1]], [omega[2], 0, -omega[0]], [-omega[1], omega[0], 0]])
     assert np.abs(s.grad_v.numpy() - W).max() < 1e-10 * np.abs(W).max()
     vmax = np.linalg.norm(omega) * 5e-3
@@ -44,6 +44,6 @@ def test_rigid_rotation_gives_no_dissipation_and_no_stress(copper):
     K = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
     R = np.eye(3) + np.sin(th) * K + (1 - np.cos(th)) * K @ K
     s.f.assign(np.tile(R, (sim.n, 1, 1)))
-    sim._stress()
+    sim.integrator.stress()
     assert np.abs(s.P.numpy()).max() < 1e-10 * copper.G
     assert np.abs(s.p.numpy()).max() < 1e-10 * copper.G

@@ -25,8 +25,8 @@ def _run(scene: ws.Scene, graph: bool, steps: int, regrow_at: int | None = None,
     sim = ws.Simulation(scene, ws.SolverSettings(device="cpu", graph=graph, **kw))
     for k in range(steps):
         if k == regrow_at:  # new neighbour arrays: a captured graph must not be replayed on the old ones
-            sim._alloc_neighbours(sim.capacity + 7)
-            sim._reference_fresh = True
+            sim.neighbour_search.allocate(sim.capacity + 7)
+            sim.reference_fresh = True
         sim.step()
     return sim
 
@@ -36,7 +36,7 @@ def test_graph_replay_reproduces_the_plain_step(kw: dict) -> None:
     scene = _pulled_block(ws.Material.copper())
     plain = _run(scene, False, 12, regrow_at=6, **kw)
     replay = _run(scene, True, 12, regrow_at=6, **kw)
-    assert replay._graph is not None, "the pulled block is eligible for the replayed step"
+    assert replay.integrator.graph is not None, "the pulled block is eligible for the replayed step"
     assert plain.t == replay.t and plain.step_count == replay.step_count
     a, b = plain.state.numpy(), replay.state.numpy()
     moved = np.abs(a["x_n"] - scene.body.positions).max()
@@ -57,7 +57,7 @@ def test_graph_replay_with_a_ghost_wall_at_rest(copper: ws.Material) -> None:
         body, ws.Material.copper(), dies=[wall], initial_velocity=np.tile([0.0, 0.0, -60.0], (body.count, 1))
     )
     plain, replay = _run(scene, False, 8), _run(scene, True, 8)
-    assert replay._graph is not None and plain._graph is None
+    assert replay.integrator.graph is not None and plain.integrator.graph is None
     a, b = plain.state.numpy(), replay.state.numpy()
     for name in a:
         assert np.array_equal(a[name], b[name]), f"state '{name}' differs between the plain and the replayed step"
@@ -72,7 +72,7 @@ def test_a_scene_with_dies_steps_without_the_graph(copper: ws.Material) -> None:
     die = ws.dies.FlatDie("top", point=(0, 0, 4.5 * dx), normal=(0, 0, -1), velocity=(0, 0, -5.0))
     sim = ws.Simulation(ws.Scene(body, copper, dies=[die]), ws.SolverSettings(device="cpu"))
     sim.run(steps=3)
-    assert sim._graph is None, "dies are integrated on the host at every stage: no replay"
+    assert sim.integrator.graph is None, "dies are integrated on the host at every stage: no replay"
     assert sim.die_points[0][2] < 4.5 * dx, "the die moved"
 
 
@@ -81,7 +81,7 @@ def test_neighbour_major_lists_give_the_same_step(monkeypatch: pytest.MonkeyPatc
     same entries in the same order, so the same result to the bit."""
     scene = _pulled_block(ws.Material.copper())
     plain = _run(scene, True, 6)
-    monkeypatch.setattr(ws.Simulation, "_neighbour_major", lambda self: True)
+    monkeypatch.setattr(ws.solver.neighbours, "neighbour_major", lambda: True)
     strided = _run(scene, True, 6, regrow_at=3)
     assert not strided.neighbours.is_contiguous and plain.neighbours.is_contiguous
     k = min(plain.capacity, strided.capacity)
@@ -109,7 +109,7 @@ def test_a_failed_capture_falls_back_to_plain_launches(monkeypatch: pytest.Monke
     monkeypatch.setattr(ws.solver.integrator.wp, "ScopedCapture", NoCapture)
     with pytest.warns(RuntimeWarning, match="graph capture failed"):
         fallback = _run(scene, True, 4)
-    assert fallback._graph is None and fallback._graph_unavailable
+    assert fallback.integrator.graph is None and fallback.integrator.graph_unavailable
     a, b = plain.state.numpy(), fallback.state.numpy()
     for name in a:
         assert np.array_equal(a[name], b[name]), f"state '{name}' differs after the fallback"
@@ -130,7 +130,8 @@ def test_verlet_skin_gives_the_same_neighbours_and_step() -> None:
     for a in range(plain.n):
         c = plain.count.numpy()[a]
         assert sorted(rows_p[a, :c]) == sorted(rows_s[a, :c]), f"particle {a} has other neighbours"
-    assert 2 <= skin.candidate_builds < 20, f"{skin.candidate_builds} candidate builds in 80 steps"
+    builds = skin.neighbour_search.candidate_builds
+    assert 2 <= builds < 20, f"{builds} candidate builds in 80 steps"
     a, b = plain.state.numpy(), skin.state.numpy()
     for name in ("x_n", "v_n", "F", "J", "e_p", "L"):
         scale = np.abs(a[name]).max()
@@ -157,7 +158,7 @@ def test_every_lever_together_reproduces_the_plain_step() -> None:
                         initial_velocity=scene.initial_velocity[perm], name="pulled-block-shuffled")  # fmt: skip
     plain = _run(shuffled, graph=False, steps=60)
     fast = _run(shuffled, graph=True, steps=60, verlet_skin=0.3, reorder_interval=10)
-    assert fast.candidate_builds < 60, "the skin must skip rebuilds"
+    assert fast.neighbour_search.candidate_builds < 60, "the skin must skip rebuilds"
     assert not np.array_equal(fast.particle_ids, np.arange(fast.n)), "the rows must have been re-sorted"
     a, b = plain.fields(), fast.fields()
     assert a["peeq"].max() > 1e-3, "the block must yield"
@@ -183,7 +184,7 @@ def test_neighbour_lanes_give_the_one_lane_result_to_round_off(lanes: int) -> No
         assert np.abs(a[name] - b[name]).max() <= 1e-12 * scale, f"state '{name}' with {lanes} lanes"
         assert np.array_equal(b[name], c[name]), f"state '{name}': {lanes} lanes not deterministic"
     assert abs(many.energies()["plastic"] / one.energies()["plastic"] - 1) < 1e-12
-    assert many._flux_lanes.shape == (many.n, lanes) and any(not np.array_equal(a[n], b[n]) for n in a), (
+    assert many.integrator.flux_lanes.shape == (many.n, lanes) and any(not np.array_equal(a[n], b[n]) for n in a), (
         "the lanes must have run (their sums in another order leave round-off differences)"
     )
 

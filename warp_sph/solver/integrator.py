@@ -13,6 +13,7 @@ import warp as wp
 
 from warp_sph.kernels import angular, constitutive, correction, fluxes, gradients, integrate, reduce
 from warp_sph.settings import SolverSettings
+from warp_sph.solver.device import on_device
 
 if TYPE_CHECKING:
     from warp_sph.kernels.constitutive import MaterialParams
@@ -149,39 +150,47 @@ class Integrator:
         self.waves.rho0, self.waves.cp, self.waves.cs = rho0, cp, cs
 
     # -- the passes of a stage
+    @on_device
     def stress(self) -> None:
         """§5: first Piola stress from the history frozen at t_n."""
         constitutive.eval_piola_stress(self.ps, self.params)
 
+    @on_device
     def gradients(self) -> None:
         """P-17 / P-19: grad v and grad p."""
         gradients.eval_gradients(self.ps, self.search.lists, self.boundaries.mirror_planes, self.h, self.lanes,
                                  self.gradient_lanes)  # fmt: skip
 
+    @on_device
     def rates(self) -> None:
         """P-18, P-20, P-21 with D^p and D^j, and the ghost dies' pair forces."""
         fluxes.eval_conservation_rates(self.ps, self.graded, self.search.lists, self.boundaries.mirror_planes, self.h,
                                        self.waves, self.stab, self.lanes, self.flux_lanes, self.dies.ghost_force["lo"],
                                        self.dies.ghost_force["hi"], self.dies.ghost_power)  # fmt: skip
 
+    @on_device
     def project_angular_momentum(self) -> None:
         """§3: the net torque of the upwind force removed."""
         angular.eval_angular_projection(self.ps, self.chunk, self.n_chunks, self.angular_sums)
 
+    @on_device
     def stage_update(self, stage: int, A: float, B: float, W: float) -> None:
         """P-27..29 with the constraints (§6) of stage ``stage``: u = A u_n + B (u + dt R(u)), weight W."""
         coef = integrate.StageCoefficients()
         coef.A, coef.B, coef.W = A, B, W
         integrate.eval_stage_update(coef, self.time_step.dt, self.ps, self.boundaries.stage_constraints[stage])
 
+    @on_device
     def commit(self) -> None:
         """History from u^{n+1}; u^{n+1} becomes u^n."""
         integrate.eval_commit(self.params, self.ps)
 
+    @on_device
     def update_reference(self) -> None:
         """F, H, J, V, X of the new reference; f = h = I, j = 1."""
         integrate.eval_update_reference(self.ps)
 
+    @on_device
     def current_time_step(self) -> None:
         """dt of P-30 from the current positions over the fixed neighbour lists (between reference updates)."""
         correction.eval_pair_min_distance(self.ps, self.search.lists, self.boundaries.mirror_planes)

@@ -23,12 +23,18 @@ def lattice_capacity(radius: float, dx: float) -> int:
     return int(math.ceil(1.3 * 4.0 / 3.0 * math.pi * r**3)) + 8
 
 
+def neighbour_major() -> bool:
+    """Memory order of the neighbour lists on the current device: neighbour-major on a GPU, particle-major on the
+    CPU."""
+    return wp.get_device().is_cuda
+
+
 def new_list(n: int, capacity: int) -> NeighbourList:
     """An empty (N, capacity) list on the current device, indexed [a, k]: neighbour-major in memory on a GPU (a
     strided view: a warp reads consecutive words at each k), particle-major on the CPU (a thread walks its own
     row)."""
     nl = NeighbourList()
-    if wp.get_device().is_cuda:
+    if neighbour_major():
         nl.entries = wp.zeros((capacity, n), dtype=wp.int32).transpose()
     else:
         nl.entries = wp.zeros((n, capacity), dtype=wp.int32)
