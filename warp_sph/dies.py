@@ -173,7 +173,7 @@ class MeshDie:
         self.offset = np.asarray(self.offset, dtype=float)
         if self.offset.shape != (3,):
             raise InputError(f"die '{self.name}': offset must be 3 numbers [m].")
-        self.point = self.offset  # the die's translation; integrated in time by the stepper
+        self.point = self.offset  # the die's translation; integrated in time by the solver (solver/dies.py)
         self.velocity_at(0.0)
 
     def velocity_at(self, t: float) -> np.ndarray:

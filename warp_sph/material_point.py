@@ -1,7 +1,7 @@
 """Drive the constitutive kernel of §5 at material points with a prescribed F history.
 
 Useful to check a material card (hardening curve, elastic constants) before a run, and used by
-the tests of the return map. The same Warp function as in the SPH stepper does the work.
+the tests of the return map. The same Warp function as in the SPH solver does the work.
 """
 
 from __future__ import annotations

@@ -90,6 +90,22 @@ class SolverDie:
         raise NotImplementedError
 
 
+def ghost_friction_arrays(dieset: DieSet, side: str, die_force: wp.array) -> contact.FrictionArrays:
+    """The arrays a ghost die's friction reads and updates: its pair forces of ``side`` and its force ``die_force``
+    (built once: the state is updated in place, never reallocated)."""
+    s, arrays = dieset.ps, contact.FrictionArrays()
+    arrays.mass, arrays.ghost_force, arrays.P, arrays.f = s.mass, dieset.ghost_force[side], s.P, s.f
+    arrays.j, arrays.e_p, arrays.v_n, arrays.v = s.j, s.e_p, s.v_n, s.v
+    arrays.die_force, arrays.work, arrays.dissipation = die_force, s.die_work, s.contact_dissipation
+    return arrays
+
+
+def book_ghost_forces(dieset: DieSet, side: str, die_force: wp.array, weight: float, work_weight: float) -> None:
+    """A ghost die's force [N] from the stage's pair forces of ``side``, and the work [J] (work_weight 0: none)."""
+    contact.eval_ghost_die_update(weight, work_weight, dieset.dt, dieset.ghost_force[side], dieset.ghost_power,
+                                  die_force, dieset.ps.die_work)  # fmt: skip
+
+
 class FlatKinematicDie(SolverDie):
     """A flat die with kinematic contact."""
 
@@ -127,11 +143,7 @@ class FlatGhostDie(FlatKinematicDie):
         super().__init__(spec, index, dieset)
         self.axis, self.upper = spec.ghost_axis
         self.side = "hi" if self.upper else "lo"
-        s, arrays = dieset.ps, contact.FrictionArrays()  # the state is updated in place, never reallocated
-        arrays.mass, arrays.ghost_force, arrays.P, arrays.f = s.mass, dieset.ghost_force[self.side], s.P, s.f
-        arrays.j, arrays.e_p, arrays.v_n, arrays.v = s.j, s.e_p, s.v_n, s.v
-        arrays.die_force, arrays.work, arrays.dissipation = self.force, s.die_work, s.contact_dissipation
-        self.friction_arrays = arrays
+        self.friction_arrays = ghost_friction_arrays(dieset, self.side, self.force)
 
     def register(self, dieset: DieSet, planes: MirrorPlanes) -> None:
         i, upper, die = self.axis, self.upper, self.spec
@@ -173,8 +185,7 @@ class FlatGhostDie(FlatKinematicDie):
         self.place_reference(planes, point_n, t)  # the plane of t_n (the reference), the stage's velocity
 
     def book_ghost_forces(self, dieset: DieSet, weight: float, work_weight: float) -> None:
-        contact.eval_ghost_die_update(weight, work_weight, dieset.dt, dieset.ghost_force[self.side],
-                                      dieset.ghost_power, self.force, dieset.ps.die_work)  # fmt: skip
+        book_ghost_forces(dieset, self.side, self.force, weight, work_weight)
 
     def contact(self, dieset: DieSet, point: np.ndarray, t: float, w_bdt: float, w_b: float, bdt: float) -> None:
         """Friction only: the normal force comes from the pair terms across the face (:meth:`book_ghost_forces`)."""
@@ -233,11 +244,7 @@ class MeshGhostDie(MeshKinematicDie):
         super().__init__(spec, index, dieset)
         self.slot = sum(isinstance(d, MeshGhostDie) for d in dieset.dies)  # the ghost mesh dies before it
         self.side = _SIDES[min(self.slot, 1)]
-        s, arrays = dieset.ps, contact.FrictionArrays()
-        arrays.mass, arrays.ghost_force, arrays.P, arrays.f = s.mass, dieset.ghost_force[self.side], s.P, s.f
-        arrays.j, arrays.e_p, arrays.v_n, arrays.v = s.j, s.e_p, s.v_n, s.v
-        arrays.die_force, arrays.work, arrays.dissipation = self.force, s.die_work, s.contact_dissipation
-        self.friction_arrays = arrays
+        self.friction_arrays = ghost_friction_arrays(dieset, self.side, self.force)
 
     def register(self, dieset: DieSet, planes: MirrorPlanes) -> None:
         name = self.spec.name
@@ -260,8 +267,7 @@ class MeshGhostDie(MeshKinematicDie):
             planes.mesh_velocity_1 = vel
 
     def book_ghost_forces(self, dieset: DieSet, weight: float, work_weight: float) -> None:
-        contact.eval_ghost_die_update(weight, work_weight, dieset.dt, dieset.ghost_force[self.side],
-                                      dieset.ghost_power, self.force, dieset.ps.die_work)  # fmt: skip
+        book_ghost_forces(dieset, self.side, self.force, weight, work_weight)
 
     def place_tangent_planes(self, dieset: DieSet, point: np.ndarray, X: wp.array) -> None:
         """Tangent planes on this die at ``point`` [m] of the particles at X [m] within a support of it."""
