@@ -41,7 +41,7 @@ def correction_matrix(
 ):
     """L_a, its Frobenius condition number |M||L|, and min_b |X_a - X_b| [m].
 
-    On a graded lattice (``graded`` = 1; warp_sph.particles.AxialGrading) the kernel, the weights V (kernel volumes)
+    On a graded lattice (``graded`` = 1; warp_sph.particles.AxialGrading) the kernel, the weights W (kernel volumes)
     and M live on the uniform lattice K the body was mapped from, and L_a = diag(1 / stretch_a) M_a^-1 with
     ``stretch_a`` the map's local spacing ratios dX/dK: exact gradients of fields linear in X where the map is
     locally linear (the fine and the coarse zones), second-order errors in its ramp, and a constant stress
