@@ -14,6 +14,7 @@ from warp_sph.kernels.mirror import MirrorPlanes
 from warp_sph.kernels.neighbour_list import NeighbourList
 from warp_sph.particles import morton_order
 from warp_sph.settings import SolverSettings
+from warp_sph.solver.device import on_device
 
 
 def lattice_capacity(radius: float, dx: float) -> int:
@@ -59,6 +60,7 @@ class NeighbourSearch:
         self, n: int, support: float, dx: float, kernel_positions: np.ndarray, settings: SolverSettings, chunk: int
     ) -> None:
         self.n, self.support, self.dx, self.chunk = n, support, dx, chunk
+        self.device = wp.get_device()  # the current one: the lists live there
         self.capacity = settings.neighbour_capacity or lattice_capacity(support, dx)
         self.generation = 0  # counts the reallocations of the lists (a captured step refers to one generation)
         self.lists = new_list(n, self.capacity)
@@ -77,12 +79,14 @@ class NeighbourSearch:
             self.max_candidates = wp.zeros(1, dtype=wp.int32)
             self.partial_displacement = wp.zeros(-(-n // chunk), dtype=wp.float64)
 
+    @on_device
     def allocate(self, capacity: int) -> None:
         """New, empty lists of ``capacity`` entries a row."""
         self.capacity = capacity
         self.lists = new_list(self.n, capacity)
         self.generation += 1
 
+    @on_device
     def update(
         self,
         K: wp.array,
