@@ -56,6 +56,16 @@ def material_params(material: Material) -> constitutive.MaterialParams:
 class Simulation:
     """A run of one scene with given settings on one device.
 
+    Attributes:
+        state: The particle arrays (:class:`~warp_sph.state.ParticleState`); ``particles`` the kernels' struct of
+            them with the kernel coordinates.
+        neighbour_search: Hash grid, neighbour lists and Verlet skin (:mod:`~warp_sph.solver.neighbours`).
+        boundaries: Mirror planes, symmetry-plane and prescribed-velocity constraints
+            (:mod:`~warp_sph.solver.boundaries`).
+        dies: The die set (:mod:`~warp_sph.solver.dies`).
+        time_step: The CFL time step; ``integrator`` the stages and their graph (:mod:`~warp_sph.solver.integrator`).
+        reductions: Deterministic sums; ``row_order`` the particle order of the rows; ``timer`` the phase timing.
+
     Example:
         >>> sim = Simulation(scene, SolverSettings(device="cpu"))
         >>> sim.run(end_time=1e-5)
@@ -132,7 +142,7 @@ class Simulation:
                                      chunk, n_chunks, self.timer, self.device)  # fmt: skip
         self.integrator.set_waves(mat.rho0, mat.cp, mat.cs)
         self.row_order = RowOrder(self.n)
-        self.reference_fresh = True  # the lists and L_a are not those of the reference at t_n
+        self.reference_fresh = True  # a new reference: its lists, L_a and dt are still to be built
         self.dies.check_initial_contact(body.positions, self.device)
         if skin > 0 and self.dies.ghost_names:
             raise InputError(
