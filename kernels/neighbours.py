@@ -12,10 +12,14 @@ it stay in bounds) and reports its true count in ``max_count``, so the caller se
 
 import warp as wp
 
-from kernels.contact import FLAT_TOL, MeshDie, die_distance
-from kernels.mirror import (
+from warp_sph.kernels.contact import FLAT_TOL, MeshDie, die_distance
+from warp_sph.kernels.mirror import (
     DIE_IMAGE_FLAG,
+    IMAGE_CODES,
+    UPPER_SHIFT,
     MirrorPlanes,
+    code_reflections,
+    code_upper,
     has_die_plane,
     image_point,
     neighbour_index,
@@ -23,9 +27,19 @@ from kernels.mirror import (
     plane_value,
     reflect_across,
     reflect_point,
+    reflection_signs,
 )
+from warp_sph.kernels.neighbour_list import NeighbourList
 
 wp.set_module_options({"enable_backward": False})
+
+
+@wp.func
+def image_code_valid(code: wp.int32, planes: MirrorPlanes) -> wp.bool:
+    """Whether image code (reflection bits 0-2, upper-plane bits 3-5) names planes that exist."""
+    r = code_reflections(code)
+    hi = code_upper(code)
+    return (hi & ~r) == 0 and (hi & ~planes.axes_hi) == 0 and ((r & ~hi) & ~planes.axes) == 0
 
 
 @wp.kernel
@@ -34,9 +48,7 @@ def build_neighbour_list(
     X: wp.array(dtype=wp.vec3d),
     radius: wp.float64,
     planes: MirrorPlanes,
-    capacity: wp.int32,
-    neighbours: wp.array2d(dtype=wp.int32),
-    count: wp.array(dtype=wp.int32),
+    nl: NeighbourList,
     max_count: wp.array(dtype=wp.int32),
 ):
     """All particles and mirror images b != a with |X_a - X_b| < radius (the support 2h) [m].
@@ -51,26 +63,20 @@ def build_neighbour_list(
     xa = X[a]
     n = int(0)
     tiny = wp.float64(1.0e-9) * radius
-    for code in range(64):  # reflection bits 0-2, and which of them cross the axis' upper plane (bits 3-5)
-        r = code & 7
-        hi = code >> 3
-        if (hi & ~r) == 0 and (hi & ~planes.axes_hi) == 0 and ((r & ~hi) & ~planes.axes) == 0:
-            s = wp.vec3d(
-                wp.float64(1 - 2 * (r & 1)),
-                wp.float64(1 - 2 * ((r >> 1) & 1)),
-                wp.float64(1 - 2 * ((r >> 2) & 1)),
-            )
-            q = reflect_point(s, xa, plane_value(hi, planes.offset, planes.offset_hi))
+    for code in range(IMAGE_CODES):  # reflection bits, and which of them cross the axis' upper plane
+        if image_code_valid(code, planes):
+            s = reflection_signs(code_reflections(code))
+            q = reflect_point(s, xa, plane_value(code_upper(code), planes.offset, planes.offset_hi))
             if wp.length(q - xa) < wp.float64(2.0) * radius:  # a within the support of the plane(s) crossed
                 query = wp.hash_grid_query(grid, q, radius)
                 b = int(0)
                 while wp.hash_grid_query_next(query, b):
                     d = wp.length(X[b] - q)
                     if d < radius and d > tiny:
-                        if n < capacity:
-                            neighbours[a, n] = pack_neighbour(b, code)
+                        if n < nl.capacity:
+                            nl.entries[a, n] = pack_neighbour(b, code)
                         n += 1
-    count[a] = wp.min(n, capacity)
+    nl.count[a] = wp.min(n, nl.capacity)
     wp.atomic_max(max_count, 0, n)
 
 
@@ -80,11 +86,8 @@ def select_neighbours(
     X_built: wp.array(dtype=wp.vec3d),
     radius: wp.float64,
     planes: MirrorPlanes,
-    candidates: wp.array2d(dtype=wp.int32),
-    candidate_count: wp.array(dtype=wp.int32),
-    capacity: wp.int32,
-    neighbours: wp.array2d(dtype=wp.int32),
-    count: wp.array(dtype=wp.int32),
+    candidates: NeighbourList,
+    nl: NeighbourList,
     max_count: wp.array(dtype=wp.int32),
     minus_displacement: wp.array(dtype=wp.float64),
 ):
@@ -96,24 +99,16 @@ def select_neighbours(
     xa = X[a]
     n = int(0)
     tiny = wp.float64(1.0e-9) * radius
-    for k in range(candidate_count[a]):
-        e = candidates[a, k]
+    for k in range(candidates.count[a]):
+        e = candidates.entries[a, k]
         d = wp.length(image_point(e, a, X[neighbour_index(e)], planes) - xa)
         if d < radius and d > tiny:
-            if n < capacity:
-                neighbours[a, n] = e
+            if n < nl.capacity:
+                nl.entries[a, n] = e
             n += 1
-    count[a] = wp.min(n, capacity)
+    nl.count[a] = wp.min(n, nl.capacity)
     wp.atomic_max(max_count, 0, n)
     minus_displacement[a] = -wp.length(xa - X_built[a])
-
-
-@wp.func
-def image_code_valid(code: wp.int32, planes: MirrorPlanes) -> wp.bool:
-    """Whether image code (reflection bits 0-2, upper-plane bits 3-5) names planes that exist."""
-    r = code & 7
-    hi = code >> 3
-    return (hi & ~r) == 0 and (hi & ~planes.axes_hi) == 0 and ((r & ~hi) & ~planes.axes) == 0
 
 
 @wp.func
@@ -153,15 +148,10 @@ def append_images_across_plane(
     tiny = wp.float64(1.0e-9) * radius
     flat = planes.die_flat[a, slot]  # within this distance of c_a the die is the plane: images behind it are inside
     shallow = wp.float64(2.0) * FLAT_TOL * radius  # twice the flatness tolerance of die_flat_radius
-    for code in range(64):
+    for code in range(IMAGE_CODES):
         if image_code_valid(code, planes):
-            r = code & 7
-            s = wp.vec3d(
-                wp.float64(1 - 2 * (r & 1)),
-                wp.float64(1 - 2 * ((r >> 1) & 1)),
-                wp.float64(1 - 2 * ((r >> 2) & 1)),
-            )
-            c = plane_value(code >> 3, planes.offset, planes.offset_hi)
+            s = reflection_signs(code_reflections(code))
+            c = plane_value(code_upper(code), planes.offset, planes.offset_hi)
             q = reflect_point(s, q0, c)  # the images of b near a are the b near this point
             if wp.length(q - xa) < wp.float64(2.0) * radius:
                 query = wp.hash_grid_query(grid, q, radius)
@@ -178,7 +168,7 @@ def append_images_across_plane(
                                 inside = inside_die(slot, img, die0, die1)  # the mesh query
                             if inside:
                                 if n < capacity:
-                                    neighbours[a, n] = pack_neighbour(b | DIE_IMAGE_FLAG, code | (slot << 3))
+                                    neighbours[a, n] = pack_neighbour(b | DIE_IMAGE_FLAG, code | (slot << UPPER_SHIFT))
                                 n += 1
     return n
 
@@ -191,9 +181,7 @@ def append_die_images(
     planes: MirrorPlanes,
     die0: MeshDie,
     die1: MeshDie,
-    capacity: wp.int32,
-    neighbours: wp.array2d(dtype=wp.int32),
-    count: wp.array(dtype=wp.int32),
+    nl: NeighbourList,
     max_count: wp.array(dtype=wp.int32),
 ):
     """Append the images across ghost mesh dies to the lists of :func:`build_neighbour_list`: for a particle a,
@@ -203,9 +191,50 @@ def append_die_images(
     a = wp.tid()
     if planes.die_planes[a] == 0:
         return
-    n = count[a]
+    n = nl.count[a]
     for slot in range(planes.mesh_dies):
         if has_die_plane(planes, a, slot):
-            n = append_images_across_plane(a, slot, n, grid, X, radius, planes, die0, die1, capacity, neighbours)
-    count[a] = wp.min(n, capacity)
+            n = append_images_across_plane(a, slot, n, grid, X, radius, planes, die0, die1, nl.capacity, nl.entries)
+    nl.count[a] = wp.min(n, nl.capacity)
     wp.atomic_max(max_count, 0, n)
+
+
+def eval_neighbour_list(
+    grid: wp.uint64, X: wp.array, radius: float, planes: MirrorPlanes, nl: NeighbourList, max_count: wp.array
+) -> None:
+    """The lists of all particles and mirror images within ``radius`` [m] of each X_a [m], from the hash grid built
+    on X; the largest true count into ``max_count[0]`` (preset to 0)."""
+    wp.launch(build_neighbour_list, dim=X.shape[0], inputs=[grid, X, radius, planes, nl, max_count])
+
+
+def eval_select_neighbours(
+    X: wp.array,
+    X_built: wp.array,
+    radius: float,
+    planes: MirrorPlanes,
+    candidates: NeighbourList,
+    nl: NeighbourList,
+    max_count: wp.array,
+    minus_displacement: wp.array,
+) -> None:
+    """The lists within ``radius`` [m] selected from the Verlet candidates, and -|X_a - X_built[a]| [m]."""
+    wp.launch(
+        select_neighbours,
+        dim=X.shape[0],
+        inputs=[X, X_built, radius, planes, candidates, nl, max_count, minus_displacement],
+    )
+
+
+def eval_die_images(
+    grid: wp.uint64,
+    X: wp.array,
+    radius: float,
+    planes: MirrorPlanes,
+    die0: MeshDie,
+    die1: MeshDie,
+    nl: NeighbourList,
+    max_count: wp.array,
+) -> None:
+    """Append the images across the particles' ghost-mesh-die tangent planes to the lists
+    (:func:`append_die_images`)."""
+    wp.launch(append_die_images, dim=X.shape[0], inputs=[grid, X, radius, planes, die0, die1, nl, max_count])

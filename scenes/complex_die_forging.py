@@ -87,9 +87,7 @@ def build(args):
     """The built job, the job, and the row function of the contact monitors."""
     job = jobs.job_from_args(args, settings(args))
     b = job.build(args.end_time)
-    update = getattr(b.sim, "update_neighbours", None)  # neighbours and L_a of t = 0 for the first row's monitors
-    if update is not None:
-        update()
+    b.sim.update_neighbours()  # neighbours and L_a of t = 0 for the first row's monitors
     geo_bot, geo_top, gap = b.geometry["bottom"], b.geometry["top"], 0.5 * job.solver.dx
 
     def extra(s: ws.Simulation) -> dict[str, float]:

@@ -10,101 +10,9 @@ import warp as wp
 
 from warp_sph.dies import MeshDie
 from warp_sph.errors import InputError
-
-wp.set_module_options({"enable_backward": False})
+from warp_sph.kernels import geometry
 
 SECTOR_ANGLE = {"full": 2.0 * math.pi, "half": math.pi, "quarter": 0.5 * math.pi}
-
-
-@wp.func
-def closest_point_on_triangle(p: wp.vec3d, a: wp.vec3d, b: wp.vec3d, c: wp.vec3d) -> wp.vec3d:
-    """The point of triangle abc nearest to p, in float64 (Voronoi regions of vertices, edges, face)."""
-    ab = b - a
-    ac = c - a
-    ap = p - a
-    d1 = wp.dot(ab, ap)
-    d2 = wp.dot(ac, ap)
-    zero = wp.float64(0.0)
-    if d1 <= zero and d2 <= zero:
-        return a
-    bp = p - b
-    d3 = wp.dot(ab, bp)
-    d4 = wp.dot(ac, bp)
-    if d3 >= zero and d4 <= d3:
-        return b
-    vc = d1 * d4 - d3 * d2
-    if vc <= zero and d1 >= zero and d3 <= zero:
-        return a + (d1 / (d1 - d3)) * ab
-    cp = p - c
-    d5 = wp.dot(ab, cp)
-    d6 = wp.dot(ac, cp)
-    if d6 >= zero and d5 <= d6:
-        return c
-    vb = d5 * d2 - d1 * d6
-    if vb <= zero and d2 >= zero and d6 <= zero:
-        return a + (d2 / (d2 - d6)) * ac
-    va = d3 * d6 - d5 * d4
-    if va <= zero and (d4 - d3) >= zero and (d5 - d6) >= zero:
-        return b + ((d4 - d3) / ((d4 - d3) + (d5 - d6))) * (c - b)
-    denom = wp.float64(1.0) / (va + vb + vc)
-    return a + (vb * denom) * ab + (vc * denom) * ac
-
-
-@wp.kernel
-def _signed_distance(
-    mesh: wp.uint64,
-    points: wp.array(dtype=wp.vec3d),
-    triangles: wp.array(dtype=wp.int32),
-    offset: wp.vec3d,
-    reach: wp.float32,
-    x: wp.array(dtype=wp.vec3d),
-    phi: wp.array(dtype=wp.float64),
-):
-    """phi[a]: signed distance [m] of x[a] from the die surface translated by ``offset``, negative inside
-    (sign by winding number, the nearest point recomputed in float64); 1e30 beyond ``reach``."""
-    a = wp.tid()
-    xl = x[a] - offset
-    q = wp.mesh_query_point_sign_winding_number(mesh, wp.vec3(xl), reach, 2.0, 0.5)
-    if not q.result:
-        phi[a] = wp.float64(1.0e30)
-        return
-    t = 3 * q.face
-    c = closest_point_on_triangle(xl, points[triangles[t]], points[triangles[t + 1]], points[triangles[t + 2]])
-    d = wp.length(xl - c)
-    if q.sign < 0.0:
-        d = -d
-    phi[a] = d
-
-
-@wp.kernel
-def _face_height(
-    mesh: wp.uint64,
-    points: wp.array(dtype=wp.vec3d),
-    triangles: wp.array(dtype=wp.int32),
-    xy: wp.array(dtype=wp.vec2d),
-    z_start: wp.float64,
-    direction: wp.float64,
-    z: wp.array(dtype=wp.float64),
-    hit: wp.array(dtype=wp.int32),
-):
-    """z[i]: height [m] where a vertical ray from (x, y, z_start), going up (direction +1) or down (-1),
-    first meets the mesh (in its own frame): the face of a height-field die facing the other die. The
-    float32 BVH finds the triangle; the height is that of its plane over (x, y) in float64."""
-    i = wp.tid()
-    p = xy[i]
-    start = wp.vec3(wp.float32(p[0]), wp.float32(p[1]), wp.float32(z_start))
-    q = wp.mesh_query_ray(mesh, start, wp.vec3(0.0, 0.0, wp.float32(direction)), 1.0e3)
-    if q.result:
-        t = 3 * q.face
-        p0 = points[triangles[t]]
-        n = wp.cross(points[triangles[t + 1]] - p0, points[triangles[t + 2]] - p0)
-        zi = z_start + direction * wp.float64(q.t)
-        if wp.abs(n[2]) > wp.float64(1.0e-9) * wp.length(n):  # not a vertical wall
-            zi = p0[2] - (n[0] * (p[0] - p0[0]) + n[1] * (p[1] - p0[1])) / n[2]
-        z[i] = zi
-        hit[i] = 1
-    else:
-        hit[i] = 0
 
 
 class DieGeometry:
@@ -124,7 +32,7 @@ class DieGeometry:
         xa = wp.array(np.ascontiguousarray(x, dtype=float), dtype=wp.vec3d, device=self.device)
         phi = wp.zeros(len(x), dtype=wp.float64, device=self.device)
         wp.launch(
-            _signed_distance,
+            geometry.signed_distance,
             dim=len(x),
             inputs=[self.mesh.id, self.points, self.triangles, wp.vec3d(*translation), self.reach, xa],
             outputs=[phi],
@@ -142,7 +50,7 @@ class DieGeometry:
         z = wp.zeros(n, dtype=wp.float64, device=self.device)
         hit = wp.zeros(n, dtype=wp.int32, device=self.device)
         wp.launch(
-            _face_height,
+            geometry.face_height,
             dim=n,
             inputs=[self.mesh.id, self.points, self.triangles, xa, z_start, 1.0 if upward else -1.0],
             outputs=[z, hit],

@@ -27,7 +27,7 @@ from warp_sph.io import (
     remove_earlier_run,
     write_json,
 )
-from warp_sph.stepper import Simulation
+from warp_sph.solver import Simulation
 
 
 def common_parser(description: str, dx: float, end_time: float, history_every: int = 10) -> argparse.ArgumentParser:
@@ -209,7 +209,7 @@ def check_common(args: argparse.Namespace) -> None:
         check_resume_options(args, args.out / "checkpoint.npz")
     if not args.resume and not getattr(args, "post", False):  # (--post of a scene reads the run in --out)
         check_fresh_output(args.out, getattr(args, "overwrite", False))
-    from warp_sph.stepper import resolve_device
+    from warp_sph.solver import resolve_device
 
     resolve_device(args.device)  # before any work: the device exists
     check_output_dir(args.out)  # and the output folder can be written (created later, when the run starts)

@@ -18,6 +18,7 @@ from warp_sph.dies import FlatDie, MeshDie, velocity_table
 from warp_sph.errors import InputError
 from warp_sph.job.schema import Billet, Die, Job, Motion
 from warp_sph.runner import ENERGY_COLUMNS, energy_row, smoothstep_ramp
+from warp_sph.solver import resolve_device
 
 AXIS = {"x": 0, "y": 1, "z": 2}
 
@@ -335,9 +336,7 @@ def build(job: Job, end_time: float | None = None) -> Built:
     """The job's :class:`warp_sph.Simulation` and its history (no file is written). ``end_time`` [s], the process
     time of this run, replaces the job's (at most the job's when that is set by a stroke)."""
     s, dx = job.solver, job.solver.dx
-    from warp_sph.job.commands import _solver_function
-
-    _solver_function("resolve_device")(s.device)  # before any work: the device exists
+    resolve_device(s.device)  # before any work: the device exists
     check_dx(job)
     names = [d.name for d in job.dies] + [p.name for p in job.prescribed]
     if len(set(names)) != len(names):

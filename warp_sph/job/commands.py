@@ -6,7 +6,6 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import hashlib
-import importlib
 import json
 import math
 import sys
@@ -21,6 +20,7 @@ from warp_sph.errors import InputError
 from warp_sph.job.build import Built, build
 from warp_sph.job.parse import apply_setting, from_dict, read_toml
 from warp_sph.job.schema import Job
+from warp_sph.solver import estimate_device_bytes
 
 
 def _resolve_files(job: Job, base: Path) -> Job:
@@ -45,21 +45,6 @@ def load(path: str | Path, settings: list[str] | None = None) -> Job:
     for s in settings or []:
         apply_setting(data, s)
     return _resolve_files(from_dict(Job, data), Path(path).resolve().parent)
-
-
-def _solver_function(name: str) -> Callable[..., Any]:
-    """A function of the module that defines :class:`warp_sph.Simulation` (or of one beside it)."""
-    import warp_sph
-
-    candidates = [warp_sph.Simulation.__module__, "warp_sph", "warp_sph.stepper", "warp_sph.solver"]
-    for mod in candidates:
-        try:
-            f = getattr(importlib.import_module(mod), name, None)
-        except ImportError:
-            continue
-        if f is not None:
-            return f
-    raise ImportError(f"warp_sph has no {name}")  # pragma: no cover
 
 
 def physics(job: Job) -> dict[str, Any]:
@@ -174,12 +159,11 @@ def check(job: Job, probe_steps: int = 5) -> dict[str, Any]:
     t0 = time.perf_counter()
     b = build(job)
     sim = b.sim
-    estimate = _solver_function("estimate_device_bytes")
     capacity = int(getattr(sim, "capacity", 0) or 0)
     sim.step()
     dt0 = float(sim.info.dt)
     capacity = int(getattr(sim.info, "capacity", capacity) or capacity)
-    memory = estimate(sim.n, capacity, len(job.dies), lanes=job.solver.neighbour_lanes)
+    memory = estimate_device_bytes(sim.n, capacity, len(job.dies), lanes=job.solver.neighbour_lanes)
     t1 = time.perf_counter()
     steps0 = sim.step_count
     for _ in range(probe_steps):
