@@ -115,7 +115,7 @@ def main() -> None:
     )
     ap.add_argument("--csv", type=Path, default=None, help="append the rows to this CSV file")
     args = ap.parse_args()
-    wp.config.quiet = True
+    wp.config.log_level = wp.LOG_WARNING  # no banner, no module-load lines
     rows = []
     for n in args.sizes:
         r = bench(

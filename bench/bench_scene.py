@@ -105,7 +105,7 @@ def main(argv: list[str] | None = None) -> int:
         ap.error("--warmup and --steps must be >= 1")
     if not (ROOT / "scenes" / f"{args.scene}.py").is_file():
         ap.error(f"no scene script scenes/{args.scene}.py")
-    wp.config.quiet = True
+    wp.config.log_level = wp.LOG_WARNING  # no banner, no module-load lines
     if "--out" not in scene_args:
         scene_args += ["--out", "/tmp/bench_scene_out"]
     r = bench_scene(args.scene, scene_args, args.warmup, args.steps, args.cprofile)

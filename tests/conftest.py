@@ -11,7 +11,7 @@ os.environ.setdefault("WARP_CACHE_PATH", os.path.join(os.path.dirname(__file__),
 
 import warp as wp  # noqa: E402
 
-wp.config.quiet = True
+wp.config.log_level = wp.LOG_WARNING  # no banner, no module-load lines
 
 import warp_sph as ws  # noqa: E402
 
@@ -24,7 +24,7 @@ def copper() -> ws.Material:
     return COPPER_ELASTIC
 
 
-# Test files by their measured run time on one CPU core, longest first (session 27, `--durations`, 2-core AMD EPYC:
+# Test files by their measured run time on one CPU core, longest first (`--durations` on a 2-core AMD EPYC:
 # the plate's full stroke alone is ~40% of the suite). The suite runs on every core (pytest-xdist, `-n auto --dist
 # loadfile` in pyproject.toml); starting the longest files first keeps one of them from being handed out last.
 LONGEST_FIRST = (

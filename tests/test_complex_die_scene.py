@@ -1,4 +1,4 @@
-"""Issue 5: the complex-die (hub) forging scene at a coarse resolution on the CPU.
+"""The complex-die (hub) forging scene at a coarse resolution on the CPU.
 
 dx = 2 mm (1 150 particles in the quarter), time scale 100 (die at 16.665 m/s), stroke shortened to 6 mm:
 the upsetting stage, before the material reaches the ribs' ends and the flash land (the full stroke needs

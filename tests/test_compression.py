@@ -1,4 +1,4 @@
-"""Issue 4, test 2: a block between frictionless dies follows homogeneous upsetting, F = k(e) A0 H0/h."""
+"""A block between frictionless dies follows homogeneous upsetting, F = k(e) A0 H0/h."""
 
 import numpy as np
 

@@ -1,4 +1,4 @@
-"""Issue 4: kinematic Coulomb contact with flat dies (METHOD.md §6)."""
+"""Kinematic Coulomb contact with flat dies (METHOD.md §6)."""
 
 import math
 

@@ -22,7 +22,7 @@ def test_two_runs_are_bitwise_identical(copper):
 
 SCRIPT = """
 import sys, numpy as np, warp as wp
-wp.config.quiet = True
+wp.config.log_level = wp.LOG_WARNING  # no banner, no module-load lines
 import warp_sph as ws
 body = ws.cylinder(3e-3, (0.0, 6e-3), 1e-3, sector="quarter", symmetry_z=[0.0])
 v0 = np.random.default_rng(3).normal(scale=1.0, size=(body.count, 3))

@@ -1,4 +1,4 @@
-"""Issue 8: every fault is provoked and answered (message, last good state, outputs kept)."""
+"""Every fault is provoked and answered (message, last good state, outputs kept)."""
 
 import json
 import os
@@ -90,7 +90,7 @@ def test_a_particle_launched_away_is_flagged_and_stays_finite(copper):
 
 WRITER = """
 import sys, numpy as np, warp as wp
-wp.config.quiet = True
+wp.config.log_level = wp.LOG_WARNING  # no banner, no module-load lines
 import warp_sph as ws
 body = ws.box((0, 0, 0), (8e-3, 8e-3, 8e-3), 1e-3)
 sim = ws.Simulation(ws.Scene(body, ws.Material.copper(), name="writer"))

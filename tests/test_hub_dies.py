@@ -1,4 +1,4 @@
-"""Issue 5: the hub dies (warp_sph/tools/hub_dies.py) - files, closed outward surfaces, cavity volume, billet."""
+"""The hub dies (warp_sph/tools/hub_dies.py) - files, closed outward surfaces, cavity volume, billet."""
 
 import json
 import math

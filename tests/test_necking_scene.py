@@ -1,4 +1,4 @@
-"""Issue 3, test 3: the necking scene at a coarse resolution on the CPU forms its neck at the mid-plane."""
+"""The necking scene at a coarse resolution on the CPU forms its neck at the mid-plane."""
 
 import sys
 from pathlib import Path
@@ -29,7 +29,7 @@ def test_coarse_necking_bar_necks_at_the_mid_plane(tmp_path):
     assert z_ref[k] < dx, f"minimum radius in the layer at z0 = {z_ref[k] * 1e3:.2f} mm, not at the mid-plane"
     r_mid, r_end = r[0] / necking_bar.R0, r[-1] / necking_bar.R0
     assert r_mid < 0.85 and r_end > 0.9, f"no neck: r/r0 = {r_mid:.3f} at the middle, {r_end:.3f} near the end"
-    # the force passed its maximum (about 77 kN, VALIDATION.md §A) and is falling as the neck grows
+    # the force passed its maximum (about 77 kN, docs/VALIDATION.md §3) and is falling as the neck grows
     peak = hist["force_N"].max()
     assert 70e3 < peak < 85e3, f"peak force {peak / 1e3:.1f} kN"
     assert hist["force_N"][-1] < 0.95 * peak
@@ -37,7 +37,7 @@ def test_coarse_necking_bar_necks_at_the_mid_plane(tmp_path):
 
 
 def test_mid_plane_radius_is_exact_for_a_uniform_stretch_and_converges_on_a_smooth_neck():
-    """The neck-radius estimators (issue 3) against exact sections: a uniformly stretched bar, and the smooth
+    """The neck-radius estimators against exact sections: a uniformly stretched bar, and the smooth
     necks of validation/neck_sampling.py, whose true minimum radius is known."""
     sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "validation"))
     import neck_sampling

@@ -1,4 +1,4 @@
-"""Issue 3, test 2: a homogeneous block in uniaxial tension follows the analytic force curve."""
+"""A homogeneous block in uniaxial tension follows the analytic force curve."""
 
 import numpy as np
 

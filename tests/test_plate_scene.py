@@ -1,4 +1,4 @@
-"""Issue 4, test 3: the plate-forging job at a coarse resolution completes its full stroke."""
+"""The plate-forging job at a coarse resolution completes its full stroke."""
 
 import sys
 from pathlib import Path

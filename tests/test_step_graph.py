@@ -1,7 +1,6 @@
 """The optimised step (stages replayed from a captured graph, one host synchronisation per step) against the
-plain one (every kernel launched from Python): the same result to the bit on the CPU device (issue 7 asks for
-1e-12 relative; the graph replays the same launches in the same order, so nothing less than equality is
-expected)."""
+plain one (every kernel launched from Python): the same result to the bit on the CPU device (the graph replays the
+same launches in the same order, so nothing less than equality is expected)."""
 
 import numpy as np
 import pytest
@@ -116,7 +115,7 @@ def test_a_failed_capture_falls_back_to_plain_launches(monkeypatch: pytest.Monke
 
 
 def test_verlet_skin_gives_the_same_neighbours_and_step() -> None:
-    """Verlet skin (issue 7): neighbour lists selected from candidates built with 2h + 0.3 dx and rebuilt only when
+    """Verlet skin: neighbour lists selected from candidates built with 2h + 0.3 dx and rebuilt only when
     a particle has moved 0.15 dx: at every step the same neighbour sets as the plain query, and the state after
     80 steps within 1e-12 relative (the lists' order differs, so the sums round differently)."""
     scene = _pulled_block(ws.Material.copper())
@@ -148,7 +147,7 @@ def test_verlet_skin_is_refused_with_ghost_dies() -> None:
 
 
 def test_every_lever_together_reproduces_the_plain_step() -> None:
-    """Issue 7's identity check with all the levers at once: graph replay, Verlet skin 0.3 dx and a Z-order re-sort
+    """The identity check with all the levers at once: graph replay, Verlet skin 0.3 dx and a Z-order re-sort
     every 10 steps against plain launches with none of them, the pulled plastic block in a shuffled order, 60 steps:
     every output field (body order) within 1e-12 of its largest magnitude."""
     scene = _pulled_block(ws.Material.copper())

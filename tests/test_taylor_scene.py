@@ -1,4 +1,4 @@
-"""Issue 9: the Taylor bar impact scene at a coarse resolution (3 particles across r0 = 3.2 mm, 240
+"""The Taylor bar impact scene at a coarse resolution (3 particles across r0 = 3.2 mm, 240
 particles in the quarter, about 5300 steps, 25-30 s on one CPU core), with the scene's defaults (ghost wall,
 total-Lagrangian kernel): the bar shortens and mushrooms towards the published final shape, the rear end stays
 elastic, and the energy balance holds.

@@ -50,7 +50,7 @@ from warp_sph.errors import InputError  # noqa: E402
 def soak(args: argparse.Namespace) -> None:
     import warp as wp
 
-    wp.config.quiet = True
+    wp.config.log_level = wp.LOG_WARNING  # no banner, no module-load lines
     args.out.mkdir(parents=True, exist_ok=True)
     L, dx = 48e-3, 1e-3
     body = ws.box((0, 0, 0), (L, 8e-3, 8e-3), dx)
@@ -95,7 +95,7 @@ def soak(args: argparse.Namespace) -> None:
 
 DET = """
 import sys, hashlib, numpy as np, warp as wp
-wp.config.quiet = True
+wp.config.log_level = wp.LOG_WARNING  # no banner, no module-load lines
 import warp_sph as ws
 body = ws.cylinder(6e-3, (0.0, 12e-3), 1e-3, sector="quarter", symmetry_z=[0.0])
 v0 = np.random.default_rng(3).normal(scale=5.0, size=(body.count, 3))
@@ -163,7 +163,7 @@ def optimised(args: argparse.Namespace) -> None:
 def memory(args: argparse.Namespace) -> None:
     import warp as wp
 
-    wp.config.quiet = True
+    wp.config.log_level = wp.LOG_WARNING  # no banner, no module-load lines
     if not wp.get_device(args.device).is_cuda:
         sys.exit("memory: the free-memory check applies to CUDA devices only")
     free = wp.get_device(args.device).free_memory

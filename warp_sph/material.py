@@ -97,7 +97,7 @@ class Material:
 
     @classmethod
     def necking_steel(cls, elastic: str = "classic") -> Material:
-        """Table 1 of the paper (VALIDATION.md §A); ``elastic='paper'`` takes its printed 117 GPa, 0.35."""
+        """Table 1 of the paper (docs/VALIDATION.md §3); ``elastic='paper'`` takes its printed 117 GPa, 0.35."""
         if elastic not in ("classic", "paper"):
             raise InputError(f"elastic constants '{elastic}' unknown: use 'classic' or 'paper'.")
         E, nu = (206.9e9, 0.29) if elastic == "classic" else (117e9, 0.35)

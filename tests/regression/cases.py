@@ -158,7 +158,7 @@ def history(name: str, out: Path) -> str:
     """The CSV text of case ``name`` run now (``out``: a scratch folder the scene may write into)."""
     import warp as wp
 
-    wp.config.quiet = True
+    wp.config.log_level = wp.LOG_WARNING  # no banner, no module-load lines
     build, steps = CASES[name]
     sim = build(out)
     rows = []
