@@ -82,11 +82,12 @@ def test_every_numeric_option_takes_a_negative_number():
     import argparse
 
     from warp_sph.cli import build_parser
-    from warp_sph.runner import common_parser
+    from warp_sph.job.commands import parser as job_parser
 
     cli = build_parser()
     sub = next(a for a in cli._actions if isinstance(a, argparse._SubParsersAction))
-    parsers = [("common", common_parser("d", 1e-3, 1.0), []), ("render", sub.choices["render"], ["run_dir"])]
+    parsers = [("run", job_parser("run"), ["job.toml"]), ("check", job_parser("check"), ["job.toml"])]
+    parsers += [("render", sub.choices["render"], ["run_dir"])]
     parsers += [(name, p, []) for name, p in _scene_parsers()]
     assert len(parsers) >= 4
     seen = 0
@@ -101,7 +102,7 @@ def test_every_numeric_option_takes_a_negative_number():
     assert seen >= 20
     assert cli.parse_args(["render", "run_dir", "--clim", "-5e6", "-1e-3"]).clim == [-5e6, -1e-3]
     for spelling in ("-1", "-.5", "-2.5E+06", "-inf"):
-        assert common_parser("d", 1e-3, 1.0).parse_args(["--dx", spelling]).dx == float(spelling)
+        assert job_parser("run").parse_args(["job.toml", "--dx", spelling]).dx == float(spelling)
 
 
 @pytest.mark.parametrize(
@@ -202,29 +203,28 @@ def test_a_damaged_stl_die_is_refused_with_its_name_and_no_output_folder(tmp_pat
     assert "Traceback" not in r.stderr and not out.exists(), r.stderr
 
 
-MESH_DIE_SCENE = """
-import sys
-import warp_sph as ws
-from warp_sph.dies import MeshDie
-from warp_sph.runner import check_common, common_parser, run_options, run_scene, scene_main
-
-def main(argv):
-    args = common_parser("a box under a die read from an STL", 1e-3, 1e-6).parse_args(argv[1:])
-    check_common(args)
-    top = MeshDie("top", argv[0])
-    sim = ws.Simulation(ws.Scene(ws.box((0, 0, 0), (4e-3, 4e-3, 4e-3), 1e-3), ws.Material.copper(), dies=[top]))
-    run_scene(sim, args.out, 1e-6, lambda s: {"step": s.step_count}, ["step"], **run_options(args))
-    return 0
-
-sys.exit(scene_main(main, sys.argv[1:]))
+MESH_DIE_JOB = """
+name = "damaged_die"
+[billet]
+shape = "box"
+lo = [0.0, 0.0, 0.0]
+hi = [4e-3, 4e-3, 4e-3]
+[[dies]]
+name = "top"
+kind = "stl"
+file = "die.stl"
+[solver]
+dx = 1e-3
 """
 
 
-def test_a_damaged_stl_die_of_any_scene_is_refused_before_the_output_folder_is_made(tmp_path):
+def test_a_damaged_stl_die_of_a_job_is_refused_before_the_output_folder_is_made(tmp_path):
     bad = tmp_path / "die.stl"
     bad.write_bytes(np.random.default_rng(1).bytes(1000))
     out = tmp_path / "deeper" / "run"
-    r = subprocess.run([sys.executable, "-c", MESH_DIE_SCENE, str(bad), "--out", str(out), "--quiet"],
+    job = tmp_path / "job.toml"
+    job.write_text(MESH_DIE_JOB)
+    r = subprocess.run([sys.executable, "-m", "warp_sph.cli", "run", str(job), "--out", str(out), "--quiet"],
                        capture_output=True, text=True, timeout=300)  # fmt: skip
     assert r.returncode == 2 and r.stderr.startswith(f"error: surface mesh '{bad}' cannot be read as STL"), r.stderr
     assert "Traceback" not in r.stderr and not (tmp_path / "deeper").exists(), "no folder made, not even a parent"

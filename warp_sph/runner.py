@@ -15,12 +15,10 @@ from typing import Any
 
 import numpy as np
 
-from warp_sph.console import ArgumentParser, init_warp, quiet_vtk
 from warp_sph.errors import InputError, SimulationError
 from warp_sph.io import (
     FrameWriter,
     HistoryWriter,
-    check_output_dir,
     describe_earlier_run,
     earlier_run,
     prepare_output_dir,
@@ -28,90 +26,6 @@ from warp_sph.io import (
     write_json,
 )
 from warp_sph.solver import Simulation
-
-
-def common_parser(description: str, dx: float, end_time: float, history_every: int = 10) -> argparse.ArgumentParser:
-    """Parser with the options every scene shares (--device --dx --out --end-time --time-scale ...); ``dx`` [m],
-    ``end_time`` [s] and ``history_every`` [steps] are the scene's defaults. Negative numbers (``--dx -1e-3``)
-    are read as values, so that they reach the options' own checks (:func:`check_common`)."""
-    p = ArgumentParser(description=description, formatter_class=argparse.ArgumentDefaultsHelpFormatter)
-    p.add_argument("--device", default="cpu", help="Warp device: cpu or cuda:0")
-    p.add_argument("--dx", type=float, default=dx, help="particle spacing [m]")
-    p.add_argument("--out", type=Path, default=Path("results"), help="output folder")
-    p.add_argument(
-        "--end-time", type=float, default=None, help=f"stop at this process time [s] (full process: {end_time:g} s)"
-    )
-    p.add_argument(
-        "--time-scale",
-        type=float,
-        default=1.0,
-        help="process speed-up factor: tool speeds multiplied, end time divided (the same stroke)",
-    )
-    p.add_argument(
-        "--mass-scaling",
-        type=float,
-        default=1.0,
-        help="density factor for quasi-static runs (time step grows by its square root; watch ke_over_ie)",
-    )
-    p.add_argument(
-        "--cfl-floor",
-        type=float,
-        default=0.0,
-        help="lower bound on the length of the CFL rule P-30 as a fraction of dx (0: the paper's smallest pair "
-        "distance; see SolverSettings.cfl_length_floor)",
-    )
-    p.add_argument(
-        "--reorder-every",
-        type=int,
-        default=0,
-        metavar="STEPS",
-        help="re-sort the particle arrays along a Z-order curve every STEPS steps (memory locality on a GPU; "
-        "outputs keep the original order; 0: never; see SolverSettings.reorder_interval)",
-    )
-    p.add_argument(
-        "--neighbour-lanes",
-        type=int,
-        default=1,
-        metavar="LANES",
-        help="threads per particle in the gradient and flux passes (GPU runs too small to fill the device; "
-        "the same result to round-off; see SolverSettings.neighbour_lanes)",
-    )
-    p.add_argument(
-        "--history-every",
-        type=int,
-        default=history_every,
-        metavar="STEPS",
-        help="steps between rows of history.csv (each row copies fields from the device: on a GPU a long run "
-        "goes faster with fewer rows; the last step is always written)",
-    )
-    p.add_argument("--frames", type=int, default=20, help="number of ParaView frames over the run (0: none)")
-    p.add_argument(
-        "--frame-every", type=float, default=None, help="process time between frames [s] (replaces --frames)"
-    )
-    p.add_argument(
-        "--resume",
-        nargs="?",
-        const=True,
-        default=False,
-        metavar="DIR",
-        help="continue the run in DIR (default: --out) from its last checkpoint",
-    )
-    p.add_argument(
-        "--checkpoint-minutes", type=float, default=10.0, help="wall-clock minutes between checkpoints (atomic)"
-    )
-    p.add_argument("--checkpoint-steps", type=int, default=None, help="also checkpoint every this many steps (atomic)")
-    p.add_argument(
-        "--overwrite",
-        action="store_true",
-        help="replace an earlier run in --out (its history, summary, checkpoint and frames are deleted first); "
-        "without it a run into a folder that holds one is refused",
-    )
-    p.add_argument("--quiet", action="store_true", help="no progress line")
-    p.add_argument(
-        "--verbose", action="store_true", help="let Warp print its banner, module loads and CUDA driver warning"
-    )
-    return p
-
 
 # options that change how a run is done or written, not its solution: a resumed run may differ in them
 NOT_PHYSICS = frozenset(
@@ -153,66 +67,6 @@ def check_resume_options(args: argparse.Namespace, checkpoint: Path) -> None:
             f"--resume: the run in '{checkpoint.parent}' was started with {was}, this command has {given}: resume "
             "with the options it was started with, or start a new run in another --out folder."
         )
-
-
-def run_options(args: argparse.Namespace) -> dict[str, Any]:
-    """The keyword arguments of :func:`run_scene` that come from the common options."""
-    return {
-        "options": physics_options(args),
-        "frames": args.frames,
-        "frame_every": args.frame_every,
-        "quiet": args.quiet,
-        "history_every": args.history_every,
-        "resume": args.resume,
-        "checkpoint_minutes": args.checkpoint_minutes,
-        "checkpoint_every": args.checkpoint_steps,
-        "overwrite": getattr(args, "overwrite", False),
-    }
-
-
-def check_common(args: argparse.Namespace) -> None:
-    """Validate the common options before any work, and start Warp (quietly unless ``--verbose``, VTK too).
-
-    Nothing is written: the output folder is checked for being writable and for holding an earlier run
-    (refused unless ``--overwrite`` or ``--resume``), and created only when the run starts (:func:`run_scene`),
-    so that a run refused for its input leaves no folder behind.
-    """
-    init_warp(getattr(args, "verbose", False))
-    quiet_vtk(getattr(args, "verbose", False))  # (scenes that render snapshots)
-    if not (args.dx > 0 and math.isfinite(args.dx)):
-        raise InputError(f"--dx {args.dx} must be a positive length in metres.")
-    if not (args.time_scale > 0 and math.isfinite(args.time_scale)):
-        raise InputError(f"--time-scale {args.time_scale} must be a positive factor.")
-    if args.end_time is not None and not args.end_time > 0:
-        raise InputError(f"--end-time {args.end_time} must be a positive time in seconds.")
-    if args.end_time is not None and not math.isfinite(args.end_time):
-        raise InputError(f"--end-time {args.end_time} must be a finite time in seconds.")
-    if args.frames < 0:
-        raise InputError(f"--frames {args.frames} must be >= 0 (0: no frames).")
-    if args.frame_every is not None and not (args.frame_every > 0 and math.isfinite(args.frame_every)):
-        raise InputError(f"--frame-every {args.frame_every} must be a positive time in seconds.")
-    if not args.checkpoint_minutes > 0:
-        raise InputError(f"--checkpoint-minutes {args.checkpoint_minutes} must be a positive number of minutes.")
-    if args.checkpoint_steps is not None and args.checkpoint_steps < 1:
-        raise InputError(f"--checkpoint-steps {args.checkpoint_steps} must be >= 1 step (leave it out: by time only).")
-    if not 1 <= args.neighbour_lanes <= 64:
-        raise InputError(f"--neighbour-lanes {args.neighbour_lanes} must be 1 to 64 threads per particle (1: one).")
-    if args.history_every < 1:
-        raise InputError(f"--history-every {args.history_every} must be >= 1 step (1: a row every step).")
-    if args.reorder_every < 0:
-        raise InputError(f"--reorder-every {args.reorder_every} must be >= 0 steps (0: keep the particle order).")
-    if isinstance(args.resume, str):  # --resume DIR: that run's folder is the output folder
-        args.out, args.resume = Path(args.resume), True
-    if args.resume and not (args.out / "checkpoint.npz").is_file():
-        raise InputError(f"--resume: no checkpoint.npz in '{args.out}': give the --out folder of an earlier run.")
-    if args.resume:
-        check_resume_options(args, args.out / "checkpoint.npz")
-    if not args.resume and not getattr(args, "post", False):  # (--post of a scene reads the run in --out)
-        check_fresh_output(args.out, getattr(args, "overwrite", False))
-    from warp_sph.solver import resolve_device
-
-    resolve_device(args.device)  # before any work: the device exists
-    check_output_dir(args.out)  # and the output folder can be written (created later, when the run starts)
 
 
 def check_fresh_output(out: Path, overwrite: bool = False) -> None:
