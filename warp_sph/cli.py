@@ -70,12 +70,13 @@ def build_parser() -> ArgumentParser:
     info = sub.add_parser("info", help="Warp version and the devices found")
     info.add_argument("--verbose", action="store_true", help="let Warp print its start-up lines")
     r = sub.add_parser(
-        "run", add_help=False, help="run a job file (JOB.toml, docs/JOBS.md) or a scene script; options follow it"
+        "run",
+        help="run a job file (JOB.toml, docs/JOBS.md) or a scene script; its options follow it (JOB --help)",
     )
     r.add_argument("script", help="a job file, e.g. scenes/plate_forging.toml, or a scene script")
     r.add_argument("scene_args", nargs=argparse.REMAINDER, help="the job's or scene's options (--help lists them)")
     c = sub.add_parser(
-        "check", add_help=False, help="validate a job file and estimate its run (particles, memory, steps, time)"
+        "check", help="validate a job file and estimate its run (particles, memory, steps, time); JOB.toml --help"
     )
     c.add_argument("job", help="a job file, e.g. scenes/plate_forging.toml")
     c.add_argument("job_args", nargs=argparse.REMAINDER, help="the job's options (--help lists them)")
