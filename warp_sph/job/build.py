@@ -174,7 +174,7 @@ def _cylinder(job: Job, b: Billet, dx: float, sym: list[str], layers: str, dies,
         if b.rest_on not in names:
             raise InputError(f"billet.rest_on = '{b.rest_on}' names no die: the dies are {names}.")
         k = names.index(b.rest_on)
-        if not isinstance(dies[k], MeshDie):
+        if job.dies[k].kind != "stl":
             raise InputError(f"billet.rest_on = '{b.rest_on}': only an STL die (a flat die: set billet.z0).")
         from warp_sph.cavity import billet_base
 
@@ -292,7 +292,7 @@ def check_symmetry(job: Job, dies: list[FlatDie | MeshDie], laws: list[MotionLaw
                     f"{plane}: die '{spec.name}' moves along {np.round(law.direction, 6).tolist()}, "
                     f"across the plane; a die of a symmetric model moves parallel to it."
                 )
-            if isinstance(die, FlatDie):
+            if spec.kind == "flat":
                 if abs(die.normal[i]) > 1e-12:
                     raise InputError(
                         f"{plane}: flat die '{spec.name}' has the normal {np.round(die.normal, 6).tolist()}"
@@ -351,14 +351,18 @@ def build(job: Job, end_time: float | None = None) -> Built:
         )
     dies = [make_die(d, law, dx) for d, law in zip(job.dies, laws, strict=True)]
     geometry: dict[str, Any] = {}
-    if any(isinstance(d, MeshDie) for d in dies):
+    if any(spec.kind == "stl" for spec in job.dies):
         from warp_sph.cavity import DieGeometry
 
-        geometry = {d.name: DieGeometry(d, s.device, reach=4.0 * dx) for d in dies if isinstance(d, MeshDie)}
+        geometry = {
+            d.name: DieGeometry(d, s.device, reach=4.0 * dx)
+            for d, spec in zip(dies, job.dies, strict=True)
+            if spec.kind == "stl"
+        }
     check_symmetry(job, dies, laws, geometry)
     body = billet_body(job, dies, geometry)
     for d, spec in zip(dies, job.dies, strict=True):  # particles clear of the kinematic-contact STL dies
-        if isinstance(d, MeshDie) and spec.contact == "kinematic" and spec.name != job.billet.rest_on:
+        if spec.kind == "stl" and spec.contact == "kinematic" and spec.name != job.billet.rest_on:
             clearance = float(geometry[spec.name].signed_distance(body.positions, d.offset).min())
             if clearance < 0.5 * dx * (1 - 1e-9):
                 raise InputError(
@@ -433,7 +437,7 @@ def history(job: Job, sim: ws.Simulation, dies, laws, plaws, geometry):
     for d, spec, law in zip(dies, job.dies, laws, strict=True):
         if spec.force_axis is not None:
             a = np.asarray(spec.force_axis, dtype=float)
-        elif isinstance(d, FlatDie):
+        elif spec.kind == "flat":
             a = -np.asarray(d.normal)
         elif law.moving:
             a = -law.direction
