@@ -122,33 +122,28 @@ read_reference = read_reference_csv
 
 
 def plot(history: dict[str, np.ndarray], out: Path) -> None:
-    """OUT/neck_radius.png (r/r0 with the FE reference) and OUT/force_displacement.png."""
+    """OUT/neck_radius.png and OUT/force_displacement.png: r/r0 and the force against the end displacement, each
+    with the FE reference."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    u = 1e3 * history["end_displacement_m"]
-    ref = read_reference(REFERENCE)
-    fig, ax = plt.subplots(figsize=(6, 4.2))
-    ax.plot(ref["end_displacement_mm"], ref["r_over_r0"], "k--", label="FE reference (clamped)")
-    ax.plot(u, history["neck_radius_m"] / R0, "C0-", label="warp-sph")
-    ax.set_xlabel("end displacement u [mm] (half bar)")
-    ax.set_ylabel("neck radius r / r0 [-]")
-    ax.grid(alpha=0.3)
-    ax.legend()
-    fig.tight_layout()
-    fig.savefig(out / "neck_radius.png", dpi=120)
-    plt.close(fig)
-    fig, ax = plt.subplots(figsize=(6, 4.2))
-    ax.plot(u, 1e-3 * history["force_N"], "C0-", label="warp-sph")
-    ax.set_xlabel("end displacement u [mm] (half bar)")
-    ax.set_ylabel("force on the full section [kN]")
-    ax.grid(alpha=0.3)
-    ax.legend()
-    fig.tight_layout()
-    fig.savefig(out / "force_displacement.png", dpi=120)
-    plt.close(fig)
+    u, ref = 1e3 * history["end_displacement_m"], read_reference(REFERENCE)
+    for name, ours, fe, label in (
+        ("neck_radius", history["neck_radius_m"] / R0, ref["r_over_r0"], "neck radius r / r0 [-]"),
+        ("force_displacement", 1e-3 * history["force_N"], ref["force_kN"], "force on the full section [kN]"),
+    ):
+        fig, ax = plt.subplots(figsize=(6, 4.2))
+        ax.plot(ref["end_displacement_mm"], fe, "k--", label="FE reference (clamped)")
+        ax.plot(u, ours, "C0-", label="warp-sph")
+        ax.set_xlabel("end displacement u [mm] (half bar)")
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+        ax.legend()
+        fig.tight_layout()
+        fig.savefig(out / f"{name}.png", dpi=120)
+        plt.close(fig)
 
 
 def options(args) -> dict:
