@@ -7,6 +7,11 @@ step, the time, the time step, each die's force, each prescribed set's reaction,
 the particle state, all as exact hexadecimal floats; the last row adds a SHA-256 of the committed state.
 ``python tests/regression/cases.py`` rewrites the stored files (only when a change is meant to alter results;
 say why in its commit); ``tests/test_regression.py`` compares against them.
+
+On another device the sums run in another order, so the histories agree to round-off, not to the bit:
+``python tests/regression/cases.py --compare --device cuda:0 [CASE ...]`` runs each case twice there and prints
+whether the two runs are bitwise equal (determinism on that device) and the largest difference from the stored
+CPU history, relative to each column's largest magnitude (nothing is written).
 """
 
 from __future__ import annotations
@@ -26,13 +31,16 @@ sys.path.insert(0, str(ROOT / "scenes"))
 sys.path.insert(0, str(ROOT))
 
 
-def _job(name: str, argv: list[str]) -> Callable[[Path], object]:
-    """A builder of the job scenes/NAME.toml with command-line options ``argv`` (as ``warp-sph run`` takes them)."""
+def _job(name: str, argv: list[str]) -> Callable[[Path, str | None], object]:
+    """A builder of the job scenes/NAME.toml with command-line options ``argv`` (as ``warp-sph run`` takes them),
+    on the job's device (the CPU) or the one given."""
 
-    def build(out: Path):
+    def build(out: Path, device: str | None = None):
         from warp_sph.job.commands import job_from_args, parser
 
-        args = parser("run").parse_args([str(ROOT / "scenes" / f"{name}.toml"), *argv, "--out", str(out), "--quiet"])
+        on = ["--device", device] if device else []
+        job = str(ROOT / "scenes" / f"{name}.toml")
+        args = parser("run").parse_args([job, *argv, *on, "--out", str(out), "--quiet"])
         return job_from_args(args).build().sim
 
     return build
@@ -154,13 +162,14 @@ def state_digest(sim) -> str:
     return h.hexdigest()
 
 
-def history(name: str, out: Path) -> str:
-    """The CSV text of case ``name`` run now (``out``: a scratch folder the scene may write into)."""
+def history(name: str, out: Path, device: str | None = None) -> str:
+    """The CSV text of case ``name`` run now (``out``: a scratch folder the scene may write into), on the CPU or
+    on ``device``."""
     import warp as wp
 
     wp.config.log_level = wp.LOG_WARNING  # no banner, no module-load lines
     build, steps = CASES[name]
-    sim = build(out)
+    sim = build(out, device)
     rows = []
     for _ in range(steps):
         sim.step()
@@ -178,14 +187,44 @@ def stored(name: str) -> Path:
     return HERE / f"{name}.csv"
 
 
+def largest_difference(expected: str, got: str) -> tuple[float, str]:
+    """The largest difference of two histories over every column, relative to the column's largest magnitude in
+    ``expected``, and where it is (column and step)."""
+    a = list(csv.DictReader(io.StringIO(expected)))
+    b = list(csv.DictReader(io.StringIO(got)))
+    worst, where = 0.0, ""
+    for k in a[0]:
+        if k in ("step", "state_sha256"):
+            continue
+        scale = max(abs(float.fromhex(r[k])) for r in a) or 1.0
+        for ra, rb in zip(a, b, strict=True):
+            d = abs(float.fromhex(ra[k]) - float.fromhex(rb[k])) / scale
+            if d > worst:
+                worst, where = d, f"{k} at step {ra['step']}"
+    return worst, where
+
+
 def main(argv: list[str]) -> int:
+    import argparse
     import tempfile
 
-    names = argv or list(CASES)
-    for name in names:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("cases", nargs="*", help=f"cases (default: all): {', '.join(CASES)}")
+    p.add_argument("--compare", action="store_true", help="run on --device and compare; write nothing")
+    p.add_argument("--device", default=None, help="Warp device of --compare, e.g. cuda:0")
+    args = p.parse_args(argv)
+    for name in args.cases or list(CASES):
+        if name not in CASES:
+            p.error(f"no case '{name}': the cases are {', '.join(CASES)}")
         with tempfile.TemporaryDirectory() as tmp:
-            stored(name).write_text(history(name, Path(tmp)))
-        print(f"wrote {stored(name).relative_to(ROOT)}")
+            if not args.compare:
+                stored(name).write_text(history(name, Path(tmp)))
+                print(f"wrote {stored(name).relative_to(ROOT)}")
+                continue
+            first, second = history(name, Path(tmp), args.device), history(name, Path(tmp), args.device)
+        worst, where = largest_difference(stored(name).read_text(), first)
+        print(f"{name}: two runs on {args.device or 'cpu'} bitwise equal: {first == second}; largest difference from "
+              f"the stored CPU history {worst:.3e} ({where or 'none'})", flush=True)  # fmt: skip
     return 0
 
 
