@@ -64,9 +64,12 @@ def bench(
     morton: bool = False,
     reorder: int = 0,
     hot: bool = False,
+    compact: bool = False,
 ) -> dict:
     scene = block_scene(n_target, plastic, shuffle, morton, hot)
-    settings = ws.SolverSettings(device=device, graph=graph, verlet_skin=skin, reorder_interval=reorder)
+    settings = ws.SolverSettings(
+        device=device, graph=graph, verlet_skin=skin, reorder_interval=reorder, compact_records=compact
+    )
     sim = ws.Simulation(scene, settings)
     sim.run(steps=warmup)
     wp.synchronize_device(device)
@@ -91,6 +94,7 @@ def bench(
         + ("+morton" if morton else "")
         + (f"+reorder{reorder}" if reorder else ""),
         "verlet_skin": skin,
+        "compact_records": compact,
         "candidate_builds": sim.neighbour_search.candidate_builds,
         "particles": sim.n,
         "steps": steps,
@@ -115,6 +119,7 @@ def main() -> None:
     ap.add_argument("--no-graph", action="store_true", help="launch every kernel from Python (SolverSettings.graph)")
     ap.add_argument("--shuffle", action="store_true", help="particles in random order (no memory locality)")
     ap.add_argument("--morton", action="store_true", help="then sort the particles along a Z-order curve")
+    ap.add_argument("--compact-records", action="store_true", help="float32 neighbour records (compact_records)")
     ap.add_argument("--skin", type=float, default=0.0, help="Verlet skin [dx] (SolverSettings.verlet_skin)")
     ap.add_argument(
         "--reorder-every",
@@ -140,6 +145,7 @@ def main() -> None:
             morton=args.morton,
             reorder=args.reorder_every,
             hot=args.hot,
+            compact=args.compact_records,
         )
         print(json.dumps(r), flush=True)
         rows.append(r)

@@ -10,6 +10,8 @@ With gw = grad w_b(X_a) and the pair vectors of P-22 kept implicit,
 with linear reconstruction U^L = U_a + 1/2 (grad U)_a (X_b - X_a), U^R = U_b - 1/2 (grad U)_b (X_b - X_a).
 """
 
+from typing import Any
+
 import warp as wp
 
 from warp_sph.kernels.mirror import (
@@ -50,6 +52,56 @@ class Stabilisation:
     artificial: wp.int32  # the artificial stress of kernels/artificial_stress.py (1 on)
     exponent: wp.float64  # its exponent n on phi_ab = W(r_ab) / W(dx) [-]
     inv_w_dx: wp.float64  # 1 / W(dx) [m^3]
+
+
+@wp.struct
+class NeighbourRecord:
+    """What the flux pass reads of a neighbour b, packed into one record per particle once a stage (so that one
+    neighbour is one contiguous read instead of nine arrays'): reference position X [m], volume V [m^3], volume map J
+    [-], pressure p [Pa], velocity v [m/s], grad p [Pa/m], correction matrix L [-], P L [Pa] and grad v [1/s]."""
+
+    X: wp.vec3d
+    V: wp.float64
+    J: wp.float64
+    p: wp.float64
+    v: wp.vec3d
+    grad_p: wp.vec3d
+    L: wp.mat33d
+    PL: wp.mat33d
+    grad_v: wp.mat33d
+
+
+@wp.struct
+class CompactNeighbourRecord:
+    """:class:`NeighbourRecord` with every field but the reference position in float32 (168 bytes instead of
+    312): SolverSettings.compact_records. The sums, the state and the integration stay float64."""
+
+    X: wp.vec3d
+    V: wp.float32
+    J: wp.float32
+    p: wp.float32
+    v: wp.vec3f
+    grad_p: wp.vec3f
+    L: wp.mat33f
+    PL: wp.mat33f
+    grad_v: wp.mat33f
+
+
+@wp.kernel
+def pack_neighbour_records(ps: Particles, records: wp.array(dtype=Any)):
+    """Record a of the stage (after the stress and gradient passes), in the record type's precision."""
+    a = wp.tid()
+    r = records[a]
+    r.X = ps.X[a]
+    r.V = type(r.V)(ps.V[a])
+    r.J = type(r.J)(ps.J[a])
+    r.p = type(r.p)(ps.p[a])
+    r.v = type(r.v)(ps.v[a])
+    r.grad_p = type(r.grad_p)(ps.grad_p[a])
+    r.L = type(r.L)(ps.L[a])
+    r.PL = type(r.PL)(ps.PL[a])
+    r.grad_v = type(r.grad_v)(ps.grad_v[a])
+    records[a] = r
 
 
 @wp.func
@@ -113,6 +165,7 @@ def add_flux_sums(s: FluxSums, t: FluxSums) -> FluxSums:
 @wp.kernel
 def flux_sum_lanes(
     ps: Particles,
+    records: wp.array(dtype=Any),
     graded: wp.int32,
     nl: NeighbourList,
     planes: MirrorPlanes,
@@ -126,36 +179,40 @@ def flux_sum_lanes(
     lane i sums the pair terms of P-18..26 (central flux, D^p, D^j, the ghost dies' share) of the neighbours i,
     i + lanes, ... of particle a in list order into partial[a, i]; :func:`conservation_rates` adds them.
 
-    The kernel gradient gw is evaluated on the kernel coordinates K (X itself on a uniform lattice), the pair
-    geometry (reconstruction, normal) on X; W are the kernel volumes of a graded lattice (``graded`` = 1; on a
-    uniform one W = V and ``graded`` = 0)."""
+    Both particles of a pair are read from the stage's ``records`` (:func:`pack_neighbour_records`), so that in
+    compact records both sides are rounded alike (equal velocities give a zero jump). The kernel gradient gw is
+    evaluated on the kernel coordinates K (X itself on a uniform lattice), the pair geometry (reconstruction,
+    normal) on X; W are the kernel volumes of a graded lattice (``graded`` = 1; on a uniform one W = V and
+    ``graded`` = 0)."""
     a, lane = wp.tid()
-    xa = ps.X[a]
+    ra = records[a]
+    xa = ra.X
     ka = ps.K[a]
-    Va = ps.V[a]
+    Va = wp.float64(ra.V)
     Wa = ps.W[a]
-    La = ps.L[a]
-    PLa = ps.PL[a]
-    va = ps.v[a]
-    pa = ps.p[a]
-    Ga = ps.grad_v[a]
-    gpa = ps.grad_p[a]
-    rho_a = waves.rho0 / ps.J[a]
+    La = wp.mat33d(ra.L)
+    PLa = wp.mat33d(ra.PL)
+    va = wp.vec3d(ra.v)
+    pa = wp.float64(ra.p)
+    Ga = wp.mat33d(ra.grad_v)
+    gpa = wp.vec3d(ra.grad_p)
+    rho_a = waves.rho0 / wp.float64(ra.J)
     half_lin = wp.float64(0.5) * stab.linear
     s = FluxSums()
     for k in range(lane, nl.count[a], lanes):
         e = nl.entries[a, k]
         b = neighbour_index(e)
-        dX = image_point(e, a, ps.X[b], planes) - xa
-        Vb = ps.V[b]
+        rb = records[b]
+        dX = image_point(e, a, rb.X, planes) - xa
+        Vb = wp.float64(rb.V)
         dK = -dX  # the kernel on the kernel coordinates: on a uniform lattice they are X (no second load)
         Wb = Wa
         if graded != 0:
             dK = ka - image_point(e, a, ps.K[b], planes)
             Wb = ps.W[b]
         gw = wendland_c2_grad(dK, h_smooth)
-        Lb = image_tensor(e, a, ps.L[b], planes)
-        pair = pair_sum(Va, Vb, Wa, Wb, PLa, image_tensor(e, a, ps.PL[b], planes), gw, graded)
+        Lb = image_tensor(e, a, wp.mat33d(rb.L), planes)
+        pair = pair_sum(Va, Vb, Wa, Wb, PLa, image_tensor(e, a, wp.mat33d(rb.PL), planes), gw, graded)
         s.central += pair
         pair_art = wp.vec3d()
         if stab.artificial != 0:  # Monaghan's repulsion of pairs closing in under tension
@@ -170,14 +227,15 @@ def flux_sum_lanes(
                 gs_norm = (Va * Vb) * wp.length((La + Lb) * gw)
             else:
                 gs_norm = wp.length(pair_sum(Va, Vb, Wa, Wb, La, Lb, gw, graded))
-            rho_ave = wp.float64(0.5) * (rho_a + waves.rho0 / ps.J[b])
+            rho_ave = wp.float64(0.5) * (rho_a + waves.rho0 / wp.float64(rb.J))
             if stab.momentum != 0:
-                vb = image_velocity(e, a, ps.v[b], planes) - half_lin * (image_tensor(e, a, ps.grad_v[b], planes) * dX)
+                Gb = image_tensor(e, a, wp.mat33d(rb.grad_v), planes)
+                vb = image_velocity(e, a, wp.vec3d(rb.v), planes) - half_lin * (Gb * dX)
                 jump = vb - (va + half_lin * (Ga * dX))
                 pair_up = momentum_dissipation(gs_norm, rho_ave, wp.normalize(dX), jump, waves)
                 s.upwind += pair_up
             if stab.volume != 0:
-                pb = ps.p[b] - half_lin * wp.dot(image_vector(e, a, ps.grad_p[b], planes), dX)
+                pb = wp.float64(rb.p) - half_lin * wp.dot(image_vector(e, a, wp.vec3d(rb.grad_p), planes), dX)
                 jump_p = pb - (pa + half_lin * wp.dot(gpa, dX))
                 s.volume += gs_norm / (wp.float64(2.0) * rho_ave * waves.cp) * jump_p
         side = die_crossing(e, a, planes)
@@ -188,6 +246,11 @@ def flux_sum_lanes(
             s.ghost_lo += pair + pair_up + pair_art
             s.ghost_power += wp.dot(pair, die_velocity(e, a, planes))
     partial[a, lane] = s
+
+
+for _record in (NeighbourRecord, CompactNeighbourRecord):
+    wp.overload(pack_neighbour_records, {"records": wp.array(dtype=_record)})
+    wp.overload(flux_sum_lanes, {"records": wp.array(dtype=_record)})
 
 
 @wp.kernel
@@ -227,6 +290,7 @@ def conservation_rates(
 
 def eval_conservation_rates(
     ps: Particles,
+    records: wp.array,
     graded: int,
     nl: NeighbourList,
     planes: MirrorPlanes,
@@ -239,9 +303,13 @@ def eval_conservation_rates(
     ghost_force_hi: wp.array,
     ghost_power: wp.array,
 ) -> None:
-    """Rates of P-18, P-20, P-21 with D^p, D^j: the pair terms on ``lanes`` threads per particle into ``partial``
-    (N, lanes), then force [N], dh/dt, dj/dt [1/s], the upwind dissipation rate [W] and the ghost dies' forces [N]
-    and power [W] (h the smoothing length [m]; ``graded`` 1 on a graded lattice)."""
+    """Rates of P-18, P-20, P-21 with D^p, D^j: the stage's neighbour records packed into ``records``
+    (:class:`NeighbourRecord` or :class:`CompactNeighbourRecord`, N), the pair terms on ``lanes`` threads per
+    particle into ``partial`` (N, lanes), then force [N], dh/dt, dj/dt [1/s], the upwind dissipation rate [W] and
+    the ghost dies' forces [N] and power [W] (h the smoothing length [m]; ``graded`` 1 on a graded lattice)."""
     n = rows(ps)
-    wp.launch(flux_sum_lanes, dim=(n, lanes), inputs=[ps, graded, nl, planes, h, waves, stab, lanes, partial])
+    wp.launch(pack_neighbour_records, dim=n, inputs=[ps, records])
+    # a generic kernel: the scalars typed as its overloads declare them
+    inputs = [ps, records, wp.int32(graded), nl, planes, wp.float64(h), waves, stab, wp.int32(lanes), partial]
+    wp.launch(flux_sum_lanes, dim=(n, lanes), inputs=inputs)
     wp.launch(conservation_rates, dim=n, inputs=[partial, lanes, ps, ghost_force_lo, ghost_force_hi, ghost_power])

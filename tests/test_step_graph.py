@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 import warp_sph as ws
+from warp_sph.kernels import fluxes
 
 
 def _pulled_block(copper: ws.Material) -> ws.Scene:
@@ -210,3 +211,23 @@ def test_neighbour_lanes_with_a_ghost_wall(copper: ws.Material) -> None:
     ea, eb = one.energies(), four.energies()
     da, db = ea["numerical_dissipation"], eb["numerical_dissipation"]
     assert da > 0 and abs(db / da - 1) < 1e-10
+
+
+def test_compact_records_move_the_state_by_float32_round_off_only() -> None:
+    """SolverSettings.compact_records keeps the flux pass's copies of the neighbours' fields in float32 while every
+    sum and the state stay float64: on the pulled plastic block over 30 steps the committed state stays within 2e-7 of
+    each field's largest magnitude from the float64 run (measured: 7.7e-8 for the upwind dissipation, 3.1e-8 for the
+    velocity, 1.2e-8 for the plastic strain), the last stage's rates within 1e-6 (the upwind force, a difference of
+    neighbouring velocities: 5.4e-7), and the run is not the float64 one (the records were rounded)."""
+    scene = _pulled_block(ws.Material.copper())
+    exact = _run(scene, True, 30, volume_dissipation=True)
+    compact = _run(scene, True, 30, volume_dissipation=True, compact_records=True)
+    assert compact.integrator.records.dtype is fluxes.CompactNeighbourRecord
+    a, b = exact.state.numpy(), compact.state.numpy()
+    assert a["e_p"].max() > 1e-3, "the block must yield"
+    committed = ("x_n", "v_n", "F", "H", "J", "V", "bbar_e", "e_p", "plastic_work", "numerical_dissipation")
+    for names, bound in ((committed, 2e-7), (("force", "upwind_force", "dissipation_rate", "dj_dt"), 1e-6)):
+        for name in names:
+            scale = np.abs(a[name]).max()
+            assert np.abs(a[name] - b[name]).max() <= bound * scale, f"'{name}' beyond float32 round-off"
+    assert np.abs(a["v_n"] - b["v_n"]).max() > 1e-12 * np.abs(a["v_n"]).max(), "the records must have been float32"

@@ -61,6 +61,11 @@ class SolverSettings:
             one thread walks all of a particle's neighbours. More lanes shorten the chain of dependent loads
             per thread, for runs too small to fill a GPU (a few thousand to ~1e5 particles); see
             docs/PERFORMANCE.md for the measured effect.
+        compact_records: Store the copies of the neighbours' fields that the flux pass reads (velocity, pressure,
+            their gradients, L, P L, volume, J; not the positions) in float32, halving the bytes it gathers a
+            pair, while every sum, the state and the integration stay float64. False (default): float64 records,
+            the same numbers as reading the fields themselves. docs/PERFORMANCE.md measures its speed and its
+            effect on results.
         time_scale: How many times faster than the real process the run is driven (the scene's speeds already
             multiplied by it) [-]: what depends on real time, heat flows and the strain rate of a rate-dependent
             flow stress, sees the simulated time multiplied by it (METHOD.md §11). 1: real time.
@@ -92,6 +97,7 @@ class SolverSettings:
     reorder_interval: int = 0
     graph: bool = True
     neighbour_lanes: int = 1
+    compact_records: bool = False
     time_scale: float = 1.0
     artificial_stress: float = 0.0
     artificial_stress_exponent: float = 4.0

@@ -526,6 +526,7 @@ def build(job: Job, end_time: float | None = None, body: ws.Body | None = None) 
         reorder_interval=s.reorder_interval,
         graph=s.graph,
         neighbour_lanes=s.neighbour_lanes,
+        compact_records=s.compact_records,
         time_scale=s.time_scale,
         artificial_stress=s.artificial_stress,
         artificial_stress_exponent=s.artificial_stress_exponent,

@@ -493,6 +493,9 @@ class Solver:
         0, "Steps between Z-order re-sorts of the particle arrays (0: never).", "steps", kind="int", lo=0
     )
     neighbour_lanes: int = key(1, "Threads per particle in the neighbour passes.", "-", kind="int", lo=1, hi=64)
+    compact_records: bool = key(
+        False, "The neighbour fields the flux pass reads kept in float32 (sums and state stay float64).", kind="bool"
+    )
     graph: bool = key(True, "Replay each step from a captured graph where the step allows it.", kind="bool")
     health_check_interval: int = key(1, "Steps between checks for NaN, J <= 0, det F <= 0.", "steps", kind="int", lo=1)
 

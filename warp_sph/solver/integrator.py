@@ -161,6 +161,9 @@ class Integrator:
         # the lanes' partial sums (scratch; added in lane order by the kernels that write the gradients and rates)
         self.gradient_lanes = wp.zeros((n, self.lanes), dtype=gradients.GradientSums)
         self.flux_lanes = wp.zeros((n, self.lanes), dtype=fluxes.FluxSums)
+        # what the flux pass reads of each neighbour, packed once a stage (float32 fields where compact_records)
+        record = fluxes.CompactNeighbourRecord if settings.compact_records else fluxes.NeighbourRecord
+        self.records = wp.zeros(n, dtype=record)
         self.angular_sums = angular.AngularSums.zeros(n_chunks)
         self.graph = None  # the captured stages and commit
         self._graph_generation = -1  # of the neighbour lists it was captured on
@@ -188,9 +191,10 @@ class Integrator:
     @on_device
     def rates(self) -> None:
         """P-18, P-20, P-21 with D^p and D^j, and the ghost dies' pair forces."""
-        fluxes.eval_conservation_rates(self.ps, self.graded, self.search.lists, self.boundaries.mirror_planes, self.h,
-                                       self.waves, self.stab, self.lanes, self.flux_lanes, self.dies.ghost_force["lo"],
-                                       self.dies.ghost_force["hi"], self.dies.ghost_power)  # fmt: skip
+        fluxes.eval_conservation_rates(self.ps, self.records, self.graded, self.search.lists,
+                                       self.boundaries.mirror_planes, self.h, self.waves, self.stab, self.lanes,
+                                       self.flux_lanes, self.dies.ghost_force["lo"], self.dies.ghost_force["hi"],
+                                       self.dies.ghost_power)  # fmt: skip
 
     @on_device
     def project_angular_momentum(self) -> None:
