@@ -3,14 +3,15 @@ on the axis and the mid-plane, and the barrel radius at the end, for SPH runs at
 
     warp-sph run scenes/hot_upsetting.toml --dx DX --time-scale 40 --mass-scaling 100 \\
         --set material.flow_stress=table --set material.flow_table=materials/c45_hot_flow_stress_1_per_s.csv \\
-        --out results/hot_DX          (for each DX: 3e-3, 2e-3, 1.5e-3)
+        --out results/hot_DX          (for each DX: 3e-3, 2e-3, 1.5e-3; 1.25e-3, 1e-3; 22.5e-3/23, 7.5e-4)
     python validation/hot_upsetting_study.py results/hot_3e-3 results/hot_2e-3 results/hot_1.5e-3 \
         --out docs/hot_upsetting
 
 The FE model (python -m warp_sph.tools.hot_upsetting_fe) uses the table's column at 1/s as a rate-independent flow
 stress, hence the runs' table; it has no friction heat, which the SPH runs keep (half of it, the case's share:
 the top face sticks, so it is small). Writes hot_upsetting.csv (one row per run: final force, centre, skin and side
-temperatures against FE at the same points, barrel radius) and hot_upsetting_force.png,
+temperatures against FE at the same points, the force's deviation over the stroke, the barrel radius against
+FE's by the same material point and by the surface) and hot_upsetting_force.png,
 hot_upsetting_temperatures.png.
 """
 
@@ -30,6 +31,7 @@ from warp_sph.io import read_history  # noqa: E402
 
 REFERENCE = Path(__file__).resolve().parents[1] / "scenes" / "reference"
 HALF_HEIGHT = 0.0225  # [m] the model's height above the mid-plane at the start
+RADIUS = 0.015  # [m] of the billet at the start
 STROKE = 0.01125  # [m] of the top die (half the total reduction)
 
 
@@ -45,21 +47,42 @@ def read_fe() -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
 
 
 def last_frame(run: Path) -> dict[str, np.ndarray]:
-    """Positions [m] and temperatures [C] of the run's last frame."""
+    """Positions [m], where the particles were made [m] and temperatures [C] of the run's last frame."""
     import meshio
 
     pvd = (run / "particles.pvd").read_text()
     name = pvd.strip().split('file="')[-1].split('"')[0]
     mesh = meshio.read(run / name)
-    return {"x": np.asarray(mesh.points, dtype=float), "T": np.asarray(mesh.point_data["temperature_C"], float)}
+    x = np.asarray(mesh.points, dtype=float)
+    made = x - np.asarray(mesh.point_data["displacement_m"], dtype=float)
+    return {"x": x, "X0": made, "T": np.asarray(mesh.point_data["temperature_C"], float)}
 
 
-def measure(run: Path, fe_lines: dict[str, np.ndarray]) -> dict[str, float]:
-    """The run's final values and the FE temperatures at its particles' positions."""
+def fe_radius_of_material_point(r0: float, fe_mid: np.ndarray) -> float:
+    """Final radius [m] of the FE's mid-plane material point that started at radius r0 [m]: the mid-plane nodes,
+    in their mesh order, start evenly spaced on [0, R] (the mesh is uniform), so their final radii interpolated at
+    r0 give it."""
+    start = np.linspace(0.0, RADIUS, len(fe_mid))
+    return float(np.interp(r0, start, fe_mid[:, 0]))
+
+
+def force_deviation(hist: dict[str, np.ndarray], fe: dict[str, np.ndarray]) -> np.ndarray:
+    """Relative deviation of the SPH force from FE's at the same reduction, over 5-50% reduction [-]."""
+    red = hist["stroke_m"] / HALF_HEIGHT
+    band = (red >= 0.05) & (red <= 0.5)
+    fe_force = np.interp(red[band], fe["stroke_m"] / (2 * HALF_HEIGHT), fe["force_N"])
+    return hist["force_top_N"][band] / fe_force - 1.0
+
+
+def measure(run: Path, fe: dict[str, np.ndarray], fe_lines: dict[str, np.ndarray]) -> dict[str, float]:
+    """The run's final values, the FE temperatures at its particles' positions, the force's deviation from FE over
+    the stroke, and the barrel two ways: the outermost mid-plane particle's radius against the FE radius of the
+    material point that started where that particle did (like for like), and that radius plus half a spacing
+    against the FE surface (an upper estimate of the SPH surface)."""
     hist = read_history(run / "history.csv")
     summary = json.loads((run / "summary.json").read_text())
     frame = last_frame(run)
-    x, T = frame["x"], frame["T"]
+    x, T, X0 = frame["x"], frame["T"], frame["X0"]
     dx = float(summary["dx_m"])
     r = np.hypot(x[:, 0], x[:, 1])
     axis = r < 0.75 * dx * np.sqrt(2.0)
@@ -69,6 +92,8 @@ def measure(run: Path, fe_lines: dict[str, np.ndarray]) -> dict[str, float]:
     side = np.argmax(np.where(mid, r, -np.inf))
     fe_axis = fe_lines["axis"][np.argsort(fe_lines["axis"][:, 1])]
     fe_mid = fe_lines["mid_plane"][np.argsort(fe_lines["mid_plane"][:, 0])]
+    dev = force_deviation(hist, fe)
+    side_r0 = float(np.hypot(X0[side, 0], X0[side, 1]))
     return {
         "dx_m": dx,
         "particles": summary["particles"],
@@ -83,6 +108,11 @@ def measure(run: Path, fe_lines: dict[str, np.ndarray]) -> dict[str, float]:
         "side_r_m": float(r[side]),
         "side_C": float(T[side]),
         "side_fe_C": float(np.interp(r[side], fe_mid[:, 0], fe_mid[:, 2])),
+        "force_deviation_max": float(dev.max()),
+        "force_deviation_min": float(dev.min()),
+        "force_deviation_mean": float(dev.mean()),
+        "side_r0_m": side_r0,
+        "side_fe_r_m": fe_radius_of_material_point(side_r0, fe_mid),
         "barrel_radius_m": float(r[mid].max() + 0.5 * dx),
         "heat_balance_error": float(hist["heat_balance_error"][-1]),
         "ke_over_ie_max": float(np.max(hist["ke_over_ie"][len(hist["ke_over_ie"]) // 10 :])),
@@ -99,7 +129,7 @@ def main() -> None:
     args.out.mkdir(parents=True, exist_ok=True)
     fe, lines = read_fe()
     fe_final = {k: float(v[-1]) for k, v in fe.items()}
-    rows = [measure(run, lines) for run in args.runs]
+    rows = [measure(run, fe, lines) for run in args.runs]
     with (args.out / "hot_upsetting.csv").open("w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=[*rows[0], "force_fe_N", "barrel_radius_fe_m"])
         w.writeheader()
