@@ -17,6 +17,26 @@ def inside_mesh(mesh: wp.uint64, q: wp.array(dtype=wp.vec3), max_dist: float, in
         inside[i] = 1
 
 
+@wp.func
+def face_vertex(
+    points: wp.array(dtype=wp.vec3d), triangles: wp.array(dtype=wp.int32), face: wp.int32, k: wp.int32
+) -> wp.vec3d:
+    """Vertex k (0, 1, 2) of triangle ``face`` [m], in float64."""
+    return points[triangles[3 * face + k]]
+
+
+@wp.func
+def nearest_on_face(
+    xl: wp.vec3d, points: wp.array(dtype=wp.vec3d), triangles: wp.array(dtype=wp.int32), face: wp.int32
+) -> wp.vec3d:
+    """The point of triangle ``face`` nearest to xl [m], recomputed in float64 (the BVH query that found the face
+    runs in float32)."""
+    p0 = face_vertex(points, triangles, face, 0)
+    return closest_point_on_triangle(
+        xl, p0, face_vertex(points, triangles, face, 1), face_vertex(points, triangles, face, 2)
+    )
+
+
 @wp.kernel
 def signed_distance(
     mesh: wp.uint64,
@@ -35,9 +55,7 @@ def signed_distance(
     if not q.result:
         phi[a] = wp.float64(1.0e30)
         return
-    t = 3 * q.face
-    c = closest_point_on_triangle(xl, points[triangles[t]], points[triangles[t + 1]], points[triangles[t + 2]])
-    d = wp.length(xl - c)
+    d = wp.length(xl - nearest_on_face(xl, points, triangles, q.face))
     if q.sign < 0.0:
         d = -d
     phi[a] = d
@@ -94,10 +112,8 @@ def nearest_surface_point(
     if not q.result:
         found[a] = 0
         return
-    t = 3 * q.face
-    p0 = points[triangles[t]]
-    p1 = points[triangles[t + 1]]
-    p2 = points[triangles[t + 2]]
-    y[a] = closest_point_on_triangle(xl, p0, p1, p2)
-    normal[a] = wp.normalize(wp.cross(p1 - p0, p2 - p0))
+    p0 = face_vertex(points, triangles, q.face, 0)
+    y[a] = nearest_on_face(xl, points, triangles, q.face)
+    normal[a] = wp.normalize(wp.cross(face_vertex(points, triangles, q.face, 1) - p0,
+                                      face_vertex(points, triangles, q.face, 2) - p0))  # fmt: skip
     found[a] = 1
