@@ -84,3 +84,20 @@ def eval_cfl_time_step(
 def eval_gather_rows(src: wp.array, order: wp.array, dst: wp.array) -> None:
     """dst[i] = src[order[i]] for every row."""
     wp.launch(gather_rows, dim=order.shape[0], inputs=[src, order, dst])
+
+
+@wp.kernel
+def masked_rows(q: wp.array(dtype=Any), mask: wp.array(dtype=wp.float64), out: wp.array(dtype=Any)):
+    """out[i] = mask[i] q[i]: a per-particle field with the rows of mask 0 (a decomposed run's halo rows) left out
+    of a sum."""
+    i = wp.tid()
+    out[i] = q[i] * mask[i]
+
+
+for _dtype in (wp.float64, wp.vec3d):
+    wp.overload(masked_rows, {"q": wp.array(dtype=_dtype), "out": wp.array(dtype=_dtype)})
+
+
+def eval_masked_rows(q: wp.array, mask: wp.array, out: wp.array) -> None:
+    """``out`` = ``mask`` (0 or 1 a row) times ``q`` (float64 or vec3d rows)."""
+    wp.launch(masked_rows, dim=q.shape[0], inputs=[q, mask, out])

@@ -129,6 +129,20 @@ class Body:
         return Body(self.positions[order], self.volumes[order], self.dx, list(self.symmetry_planes), self.plane_layer,
                     kernel, kst, self.min_spacing)  # fmt: skip
 
+    def subset(self, rows: np.ndarray) -> Body:
+        """The particles ``rows`` (indices, increasing) of this body, with every per-particle field (a rank's share of
+        a decomposed run)."""
+        rows = np.asarray(rows, dtype=np.int64)
+        if rows.size == 0 or np.any(np.diff(rows) <= 0) or rows[0] < 0 or rows[-1] >= self.count:
+            raise InputError(f"subset: the rows must be increasing indices of the {self.count} particles.")
+
+        def pick(a: np.ndarray | None) -> np.ndarray | None:
+            return None if a is None else a[rows]
+
+        return Body(self.positions[rows], self.volumes[rows], self.dx, list(self.symmetry_planes), self.plane_layer,
+                    pick(self.kernel_positions), pick(self.kernel_stretch), self.min_spacing,
+                    pick(self.origin))  # fmt: skip
+
     def in_spatial_order(self, cell: float | None = None) -> Body:
         """The particles sorted along a Z-order (Morton) curve of cubic cells of size ``cell`` [m] (default dx),
         so that particles near each other in space are near each other in memory. The generators of this

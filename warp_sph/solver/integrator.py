@@ -6,6 +6,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -18,6 +19,7 @@ from warp_sph.solver.device import on_device
 if TYPE_CHECKING:
     from warp_sph.kernels.constitutive import MaterialParams
     from warp_sph.kernels.particles import Particles
+    from warp_sph.parallel.halo import HaloExchange
     from warp_sph.solver.boundaries import Boundaries
     from warp_sph.solver.device import PhaseTimer
     from warp_sph.solver.dies import DieSet
@@ -76,6 +78,7 @@ class TimeStep:
         self.dt = wp.zeros(1, dtype=wp.float64)  # [s], read by the stages on the device
         self.thermal = math.inf  # the stable step of heat conduction [s] (a hot run), inf: none
         self.mechanical = 0.0  # the last step's mechanical limit (P-30 with its caps) [s]
+        self.global_min: Callable[[float], float] | None = None  # a decomposed run: the smallest over the ranks
 
     def queue(self, min_distance: wp.array) -> None:
         """dt of P-30 from the nearest-neighbour distances [m] into :attr:`dt`, on the device."""
@@ -87,6 +90,11 @@ class TimeStep:
     def finish(self, die_speed: float) -> float:
         """dt [s] on the host, a fallback where P-30 gives none, capped by dt_max and the largest die speed [m/s]."""
         dt = float(self.dt.numpy()[0])
+        if self.global_min is not None:  # a decomposed run: every rank takes the smallest step of all
+            smallest = self.global_min(dt if dt > 0 and math.isfinite(dt) else math.inf)
+            if smallest != dt:
+                dt = smallest
+                self.dt.fill_(dt)
         if not (dt > 0 and math.isfinite(dt)):
             dt = self.settings.dt_max if math.isfinite(self.settings.dt_max) else self.settings.cfl * self.dx / self.cp
             self.dt.fill_(dt)
@@ -99,6 +107,12 @@ class TimeStep:
             dt = self.thermal
             self.dt.fill_(dt)
         return dt
+
+
+# what a decomposed run copies from the owners into the halo rows (warp_sph/parallel): the gradients, which the flux
+# pass reads of its neighbours, and a stage's state (positions, velocity, incremental maps)
+GRADIENT_FIELDS = ("grad_v", "grad_p")
+STAGE_FIELDS = ("x", "v", "f", "h", "j")
 
 
 class Integrator:
@@ -168,6 +182,9 @@ class Integrator:
         self.graph = None  # the captured stages and commit
         self._graph_generation = -1  # of the neighbour lists it was captured on
         self.graph_unavailable = False  # set when this device cannot capture the step (then: plain launches)
+        # a decomposed run (warp_sph/parallel): copies the owners' values into the halo rows where a pass reads a
+        # neighbour's value that this rank cannot compute for a halo row; None: one rank
+        self.halo: HaloExchange | None = None
 
     def set_waves(self, rho0: float, cp: float, cs: float) -> None:
         """Wave speeds of the upwind terms: density [kg/m^3], P- and S-wave speeds [m/s]."""
@@ -187,6 +204,8 @@ class Integrator:
         """P-17 / P-19: grad v and grad p."""
         gradients.eval_gradients(self.ps, self.search.lists, self.boundaries.mirror_planes, self.h, self.lanes,
                                  self.gradient_lanes)  # fmt: skip
+        if self.halo is not None:  # the flux pass reads the neighbours' gradients
+            self.halo.exchange(GRADIENT_FIELDS)
 
     @on_device
     def rates(self) -> None:
@@ -256,6 +275,8 @@ class Integrator:
                 with phase("contact"):
                     dies.advance(A, B, dt, t + t_eval * dt)  # die positions by the same RK stage
                     dies.contact(t + t_out * dt, W / (B * dt), B * dt, dt)  # §6 rigid dies
+            if self.halo is not None:  # a decomposed run: the stage's state of the halo rows from their owners
+                self.halo.exchange(STAGE_FIELDS)
         with phase("commit"):
             self.commit()  # history from u^{n+1}; u^{n+1} becomes u^n
             if heat is not None:
@@ -274,7 +295,7 @@ class Integrator:
         :meth:`stages_and_commit` then reads only device arrays and values fixed at capture. Moving dies and
         friction take positions and weights integrated on the host at each stage, so only dies at rest that
         act through frictionless ghost planes (a rigid wall) allow it; phase profiling times each launch."""
-        if not self.settings.graph or self.timer.profile is not None or self.graph_unavailable:
+        if not self.settings.graph or self.timer.profile is not None or self.graph_unavailable or self.halo is not None:
             return False
         return self.dies.graph_safe()
 

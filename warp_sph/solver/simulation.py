@@ -297,6 +297,8 @@ class Simulation:
                 self.heat.find_surface(lists, planes)  # §11: the free surface that exchanges heat with the air
 
         max_count, regrowths = self.neighbour_search.update(ps.K, planes, die_images, correction_and_dt)
+        if self.integrator.halo is not None:  # a decomposed run: the halo rows' L from their owners
+            self.integrator.halo.exchange(("L",))
         self._finish_time_step(max_count, regrowths)
 
     def _current_time_step(self) -> None:

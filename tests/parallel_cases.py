@@ -1,0 +1,118 @@
+"""Decomposed runs against the single-rank run, under MPI (tests/test_parallel.py starts them):
+
+    mpiexec -n 2 python tests/parallel_cases.py CASE OUT.json
+
+Each rank steps its part of CASE; rank 0 then runs the same scene on one rank (a plain Simulation) and writes what
+the two give to OUT.json: for each state field whether it is bitwise equal and its largest difference relative to
+the field's largest magnitude, and the same for the die force (every step) and the energies.
+
+Cases: ``block`` (a plastic copper block flying along its long axis through the cut between the ranks, so its
+particles move to the other rank with their state), ``plate`` (the plate forging at a coarse spacing: ghost dies,
+symmetry planes), ``checkpoint`` (the block written to a checkpoint by the ranks half way, which one rank then
+resumes from), ``refused`` (a hot scene: refused on every rank before any work).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import warp as wp
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+import warp_sph as ws  # noqa: E402
+from warp_sph.parallel import Comm, DecomposedSimulation  # noqa: E402
+
+STEPS = 200
+FIELDS = ("x_n", "v_n", "F", "H", "J", "V", "bbar_e", "e_p", "plastic_work", "die_work", "numerical_dissipation")
+
+
+def block_scene() -> tuple[ws.Scene, ws.SolverSettings]:
+    """432 copper particles, 6 x 6 x 12 mm, random velocities of 20 m/s about a drift of 300 m/s along z (the slab
+    axis): over 200 steps the block moves about four spacings through the cut."""
+    dx = 1e-3
+    body = ws.box((0, 0, 0), (6 * dx, 6 * dx, 12 * dx), dx)
+    v0 = np.random.default_rng(0).normal(scale=20.0, size=(body.count, 3)) + np.array([0.0, 0.0, 300.0])
+    return ws.Scene(body, ws.Material.copper(), initial_velocity=v0, name="flying-block"), ws.SolverSettings()
+
+
+def plate_scene() -> tuple[ws.Scene, ws.SolverSettings]:
+    """scenes/plate_forging.toml at dx = 6.4 mm (605 particles), time scale 100."""
+    from warp_sph.job.commands import job_from_args, parser
+
+    job = str(Path(__file__).resolve().parents[1] / "scenes" / "plate_forging.toml")
+    args = parser("run").parse_args([job, "--dx", "6.4e-3", "--time-scale", "100", "--out", tempfile.mkdtemp()])
+    sim = job_from_args(args).build().sim
+    return sim.scene, sim.settings
+
+
+def compare(a: dict[str, np.ndarray], b: dict[str, np.ndarray], names) -> dict[str, list]:
+    """For each name: [bitwise equal, largest difference relative to the largest magnitude of b]."""
+    out = {}
+    for k in names:
+        scale = max(float(np.abs(b[k]).max()), 1e-300)
+        out[k] = [bool(np.array_equal(a[k], b[k])), float(np.abs(a[k] - b[k]).max() / scale)]
+    return out
+
+
+def run(case: str, comm: Comm) -> dict | None:
+    if case == "refused":
+        hot = dataclasses.replace(ws.Material.copper(), thermal=ws.ThermalProperties(390.0, 385.0))
+        scene = ws.Scene(ws.box((0, 0, 0), (8e-3,) * 3, 1e-3), hot, name="hot", heat=ws.HeatConditions(900.0))
+        try:
+            DecomposedSimulation(scene, ws.SolverSettings(), comm)
+        except ws.InputError as err:
+            return {"refused": str(err)}
+        return {"refused": None}
+    scene, settings = plate_scene() if case == "plate" else block_scene()
+    die = scene.dies[0].name if scene.dies else None
+    parted = DecomposedSimulation(scene, settings, comm)
+    forces, half = [], STEPS // 2
+    ckpt = Path(tempfile.gettempdir()) / f"parallel_case_{case}.npz"
+    for k in range(STEPS):
+        if case == "checkpoint" and k == half:
+            parted.checkpoint(ckpt)
+        parted.step()
+        forces.append(parted.die_reaction(die) if die else np.zeros(3))
+    state, energies = parted.state(), parted.energies()
+    if comm.rank != 0:
+        return None
+    single = ws.Simulation(scene, settings)
+    single_forces = []
+    for _ in range(STEPS):
+        single.step()
+        single_forces.append(single.die_reaction(die) if die else np.zeros(3))
+    result = {
+        "particles": scene.body.count,
+        "ranks": comm.size,
+        "decompositions": parted.decompositions,
+        "state": compare(state, single.state.numpy(), FIELDS),
+        "energies": compare(energies, single.energies(), ("kinetic", "elastic", "plastic", "external")),
+        "die_force": compare({"f": np.array(forces)}, {"f": np.array(single_forces)}, ("f",))["f"],
+        "halo_bytes_rank0": parted.halo_bytes(),
+    }
+    if case == "checkpoint":  # one rank resumes the ranks' checkpoint: the uninterrupted run's state
+        resumed = ws.Simulation(scene, settings)
+        resumed.restore(ckpt)
+        resumed.run(steps=STEPS - half)
+        result["resumed"] = compare(resumed.state.numpy(), single.state.numpy(), FIELDS)
+        ckpt.unlink()
+    return result
+
+
+def main() -> int:
+    wp.config.log_level = wp.LOG_WARNING
+    case, out = sys.argv[1], Path(sys.argv[2])
+    result = run(case, Comm())
+    if result is not None:
+        out.write_text(json.dumps(result, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

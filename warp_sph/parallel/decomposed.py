@@ -1,0 +1,260 @@
+"""A run decomposed over several ranks (docs/METHOD.md §13): each rank steps a :class:`Simulation` of the particles
+it owns and of a halo of the others' within reach, the halo rows refreshed from their owners where a pass reads a
+neighbour's value; global sums run in rank order.
+
+    mpiexec -n 2 python my_scene.py         (a script that steps DecomposedSimulation(scene, settings))
+
+Each rank's rows are in the body's order (owned and halo rows interleaved), so every owned particle sees its
+neighbours in the order of the single-rank run and sums them in that order: the particle state is that of the
+single-rank run to the bit. Sums over particles (energies, die forces) add each rank's share in rank order, so
+they agree with the single-rank run to round-off.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import warp as wp
+
+from warp_sph.errors import InputError, SimulationError
+from warp_sph.kernels import reduce
+from warp_sph.parallel.comm import Comm
+from warp_sph.parallel.decomposition import Slabs, slabs_by_count
+from warp_sph.parallel.halo import HaloExchange
+from warp_sph.scene import Scene
+from warp_sph.settings import SolverSettings
+from warp_sph.solver import checkpoint
+from warp_sph.solver.diagnostics import Reductions
+from warp_sph.solver.simulation import Simulation
+
+
+class OwnedReductions(Reductions):
+    """Sums over the particles this rank owns (its halo rows left out), then over the ranks in rank order.
+
+    Args:
+        n: Rows of this rank.
+        owned: 1.0 on the rows this rank owns, 0.0 on its halo rows (on the device).
+        comm: The ranks.
+    """
+
+    def __init__(self, n: int, owned: wp.array, comm: Comm) -> None:
+        super().__init__(n)
+        self.owned, self.comm = owned, comm
+        self._scratch = {wp.float64: wp.zeros(n, dtype=wp.float64), wp.vec3d: wp.zeros(n, dtype=wp.vec3d)}
+
+    def sum(self, arr: wp.array) -> float | np.ndarray:
+        """The sum of a float64 or vec3d per-particle array over the whole body."""
+        out = self._scratch[arr.dtype]
+        reduce.eval_masked_rows(arr, self.owned, out)
+        return self.comm.sum(super().sum(out))
+
+
+UNSUPPORTED = (
+    ("heat", "a hot run (heat transfer)"),
+    ("verlet_skin", "a Verlet skin (solver.verlet_skin)"),
+    ("reorder_interval", "re-sorting the rows (solver.reorder_interval)"),
+    ("angular_momentum_projection", "the angular-momentum projection"),
+    ("prescribed", "prescribed velocities"),
+    ("presses", "presses"),
+)
+
+
+class DecomposedSimulation:
+    """One rank's part of a run over ``comm.size`` ranks.
+
+    Args:
+        scene: The whole scene (every rank builds the same one).
+        settings: The solver settings (the same on every rank); ``device`` may differ per rank (``cuda:<local
+            rank>``).
+        comm: The ranks (default: MPI's world).
+        margin: How far [m] beyond the kernel support the halo reaches (default dx): the halo and the owners stay
+            valid while no particle has moved more than half of it since the last decomposition; then the
+            particles move to their new owners, with all their state, and the halos are rebuilt.
+
+    Raises:
+        InputError: Before any work, for more ranks than particles or a rank left without particles, and for
+            what the decomposition does not handle yet (a hot run, a Verlet skin, re-sorted rows, the angular
+            projection, prescribed velocities, presses, a reference not renewed every step).
+    """
+
+    def __init__(
+        self, scene: Scene, settings: SolverSettings, comm: Comm | None = None, margin: float | None = None
+    ) -> None:
+        self.comm = comm or Comm()
+        self.scene, self.body = scene, scene.body
+        for key, what in UNSUPPORTED:
+            value = getattr(settings, key, None) if key not in ("heat", "prescribed") else getattr(scene, key)
+            if key == "presses":
+                value = any(getattr(d, "press", None) is not None for d in scene.dies)
+            if value:
+                raise InputError(f"a decomposed run does not handle {what} yet: run it on one rank.")
+        if settings.reference_interval != 1:
+            raise InputError(
+                f"a decomposed run renews the reference every step (reference_interval = 1), not "
+                f"{settings.reference_interval}: run it on one rank."
+            )
+        self.support = 2.0 * settings.h_over_dx * self.body.dx
+        self.margin = float(self.body.dx if margin is None else margin)
+        if not self.margin > 0:
+            raise InputError(f"margin = {self.margin} m must be positive (default: dx).")
+        # one hash grid for every rank (its size sets the order in which a query meets the particles)
+        kpos = self.body.kernel_positions if self.body.kernel_positions is not None else self.body.positions
+        extent = kpos.max(axis=0) - kpos.min(axis=0)
+        dim = settings.grid_dim or int(np.clip(np.ceil(extent.max() / self.support) + 4, 8, 128))
+        self.settings = dataclasses.replace(settings, grid_dim=dim)
+        mat = scene.material
+        rho0 = mat.rho0 * settings.mass_scaling
+        v0 = scene.velocity0()
+        self.v0 = v0
+        self.kinetic0 = float(0.5 * np.sum(rho0 * self.body.volumes * np.sum(v0 * v0, axis=1)))
+        self.decompositions = 0
+        # every rank holds the whole body at the start: each sends a share of it to the first decomposition
+        share = np.arange(self.comm.rank, self.body.count, self.comm.size)
+        state = {"ids": share, "positions": self.body.positions[share], "arrays": None}
+        self._decompose(state, previous=None)
+
+    # ------------------------------------------------------------------ decomposition
+    @property
+    def width(self) -> float:
+        """The halo's reach beyond a slab [m]: the kernel support and the margin."""
+        return self.support + self.margin
+
+    def _slabs(self, ids: np.ndarray, coords: np.ndarray) -> Slabs:
+        """Slabs by count from every rank's owned particles (their positions, gathered in the body's order)."""
+        parts = self.comm.allgather((ids, coords))
+        order = np.argsort(np.concatenate([p[0] for p in parts]))
+        return slabs_by_count(np.concatenate([p[1] for p in parts])[order], self.comm.size)
+
+    def _decompose(self, state: dict[str, Any], previous: Simulation | None) -> None:
+        """Owners and halos from the owned particles' positions in ``state`` (their ids, positions at t_n and, after
+        the first, committed arrays), the particles sent to the ranks that own or need them, and this rank's
+        Simulation built on its rows."""
+        comm = self.comm
+        ids, x = state["ids"], state["positions"]
+        self.slabs = self._slabs(ids, x)
+        owner_now = self.slabs.owners(x)
+        # each owned particle goes to its (new) owner and to every rank whose halo it falls in
+        dests = []
+        for r in range(comm.size):
+            dests.append((owner_now == r) | self.slabs.halo(x, r, self.width))
+        arrays = state["arrays"]
+        sent = comm.alltoall(
+            [(ids[m], owner_now[m], None if arrays is None else {k: v[m] for k, v in arrays.items()}) for m in dests]
+        )
+        local_ids = np.concatenate([s[0] for s in sent])
+        order = np.argsort(local_ids)
+        self.ids = local_ids[order]
+        self.owner = np.concatenate([s[1] for s in sent])[order]
+        if len(np.unique(self.ids)) != len(self.ids):
+            raise RuntimeError("a particle reached a rank twice in the decomposition")
+        local_scene = dataclasses.replace(
+            self.scene, body=self.body.subset(self.ids), initial_velocity=self.v0[self.ids]
+        )
+        sim = Simulation(local_scene, self.settings)
+        if arrays is not None:  # the committed state of the particles, and where the run stands
+            rows = {k: np.concatenate([s[2][k] for s in sent])[order] for k in sent[0][2]}
+            sim.state.load({k: v for k, v in rows.items() if not k.startswith("die_force_")})
+            for k, f in enumerate(sim.dies.rows()):
+                f.assign(rows[f"die_force_{k}"])
+            sim.t, sim.step_count, sim.wall_s = previous.t, previous.step_count, previous.wall_s
+            sim.dies.points = [p.copy() for p in previous.dies.points]
+            sim.dies.start_points = [p.copy() for p in previous.dies.start_points]
+            sim.info = previous.info
+        sim.kinetic0 = self.kinetic0
+        owned = (self.owner == comm.rank).astype(np.float64)
+        with wp.ScopedDevice(sim.device):
+            self.owned = wp.array(owned, dtype=wp.float64)
+            sim.reductions = OwnedReductions(sim.n, self.owned, comm)
+        sim.integrator.halo = HaloExchange(comm, sim.particles, self.ids, self.owner)
+        sim.time_step.global_min = comm.min
+        self.sim = sim
+        self.owned_rows = np.flatnonzero(owned > 0)
+        self.x_at_decomposition = sim.state.x_n.numpy()[self.owned_rows].copy()
+        self.decompositions += 1
+
+    def _redecompose_if_needed(self) -> None:
+        """A new decomposition once some particle has moved more than half the margin since the last."""
+        x = self.sim.state.x_n.numpy()[self.owned_rows]
+        moved = float(np.max(np.linalg.norm(x - self.x_at_decomposition, axis=1), initial=0.0))
+        if self.comm.max(moved) <= 0.5 * self.margin:
+            return
+        committed = self.sim.state.committed()
+        arrays = {k: v[self.owned_rows] for k, v in committed.items()}
+        for k, f in enumerate(self.sim.dies.rows()):
+            arrays[f"die_force_{k}"] = f.numpy()[self.owned_rows].copy()
+        state = {"ids": self.ids[self.owned_rows], "positions": x, "arrays": arrays}
+        self._decompose(state, previous=self.sim)
+
+    # ------------------------------------------------------------------ stepping
+    def step(self) -> None:
+        """One time step on every rank; a rank that stops (NaN, J <= 0) stops them all."""
+        error: SimulationError | None = None
+        try:
+            self.sim.step()
+        except SimulationError as err:
+            error = err
+        if self.comm.any(error is not None):
+            raise error or SimulationError("another rank stopped the run (its message is in its output).")
+        self._redecompose_if_needed()
+
+    def run(self, steps: int) -> None:
+        """``steps`` time steps."""
+        for _ in range(steps):
+            self.step()
+
+    # ------------------------------------------------------------------ what the run gives
+    @property
+    def t(self) -> float:
+        """Time [s]."""
+        return self.sim.t
+
+    @property
+    def step_count(self) -> int:
+        """Steps taken."""
+        return self.sim.step_count
+
+    def energies(self) -> dict[str, float]:
+        """The energy ledger of the whole body [J] (:meth:`Simulation.energies`)."""
+        return self.sim.energies()
+
+    def die_reaction(self, name: str) -> np.ndarray:
+        """Force [N] of the whole body on die ``name`` over the last step."""
+        return self.sim.die_reaction(name)
+
+    def gather(self, arrays: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        """Per-row arrays of this rank's rows, their owned rows from every rank put together in the body's order
+        (on every rank)."""
+        mine = {k: v[self.owned_rows] for k, v in arrays.items()}
+        parts = self.comm.allgather((self.ids[self.owned_rows], mine))
+        order = np.argsort(np.concatenate([p[0] for p in parts]))
+        return {k: np.concatenate([p[1][k] for p in parts])[order] for k in arrays}
+
+    def state(self) -> dict[str, np.ndarray]:
+        """Host copies of every particle array of the whole body, in the body's order."""
+        return self.gather(self.sim.state.numpy())
+
+    def snapshot(self) -> dict[str, object]:
+        """The whole run's snapshot, as :meth:`Simulation.snapshot` writes it for one rank (the body's order), so
+        that a run on any number of ranks, one included, continues from it."""
+        local = checkpoint.snapshot(self.sim)
+        rows = {k: v for k, v in local["arrays"].items() if k.startswith(("state_", "die_force_"))}
+        arrays = self.gather(rows)
+        meta = dict(local["meta"])
+        meta["particles"] = self.body.count
+        meta["capacity"] = int(self.comm.max(meta["capacity"]))
+        meta["wall_s"] = self.comm.max(meta["wall_s"])
+        return {"meta": meta, "arrays": arrays}
+
+    def checkpoint(self, path: str | Path) -> None:
+        """Write the whole run's checkpoint to ``path`` (.npz) from rank 0 (every rank calls it)."""
+        snap = self.snapshot()
+        if self.comm.rank == 0:
+            checkpoint.write(path, snap)
+        self.comm.allgather(None)  # written before any rank goes on
+
+    def halo_bytes(self) -> int:
+        """Bytes this rank has sent to the others in halo exchanges since its last decomposition."""
+        return self.sim.integrator.halo.bytes_sent
