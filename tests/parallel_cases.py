@@ -4,12 +4,15 @@
 
 Each rank steps its part of CASE; rank 0 then runs the same scene on one rank (a plain Simulation) and writes what
 the two give to OUT.json: for each state field whether it is bitwise equal and its largest difference relative to
-the field's largest magnitude, and the same for the die force (every step) and the energies.
+the field's largest magnitude, and the same for the die force (or the prescribed set's reaction; every step) and the
+energies.
 
-Cases: ``block`` (a plastic copper block flying along its long axis through the cut between the ranks, so its
-particles move to the other rank with their state), ``plate`` (the plate forging at a coarse spacing: ghost dies,
-symmetry planes), ``checkpoint`` (the block written to a checkpoint by the ranks half way, which one rank then
-resumes from), ``refused`` (a hot scene: refused on every rank before any work).
+Cases (:data:`SCENES`): ``block`` (a plastic copper block flying along its long axis through the cut between the
+ranks, so its particles move to the other rank with their state), ``block_windows`` (the same with the reference
+kept over 5 steps), ``plate`` (the plate forging at a coarse spacing: ghost dies, symmetry planes), ``necking`` (the
+necking bar: a prescribed velocity, its reaction compared as the die force), ``checkpoint`` (the block written to a
+checkpoint by the ranks half way, which one rank then resumes from), ``refused`` (a hot scene: refused on every
+rank before any work).
 """
 
 from __future__ import annotations
@@ -41,14 +44,27 @@ def block_scene() -> tuple[ws.Scene, ws.SolverSettings]:
     return ws.Scene(body, ws.Material.copper(), initial_velocity=v0, name="flying-block"), ws.SolverSettings()
 
 
-def plate_scene() -> tuple[ws.Scene, ws.SolverSettings]:
-    """scenes/plate_forging.toml at dx = 6.4 mm (605 particles), time scale 100."""
+def job_scene(name: str, argv: list[str]) -> tuple[ws.Scene, ws.SolverSettings]:
+    """The scene and settings of scenes/NAME.toml with the command-line options ``argv``."""
     from warp_sph.job.commands import job_from_args, parser
 
-    job = str(Path(__file__).resolve().parents[1] / "scenes" / "plate_forging.toml")
-    args = parser("run").parse_args([job, "--dx", "6.4e-3", "--time-scale", "100", "--out", tempfile.mkdtemp()])
+    job = str(Path(__file__).resolve().parents[1] / "scenes" / f"{name}.toml")
+    args = parser("run").parse_args([job, *argv, "--out", tempfile.mkdtemp()])
     sim = job_from_args(args).build().sim
     return sim.scene, sim.settings
+
+
+SCENES = {
+    # a plastic block flying through the cut (particles change rank)
+    "block": block_scene,
+    # the same with the reference kept over windows of 5 steps (particles change rank inside a window)
+    "block_windows": lambda: (block_scene()[0], ws.SolverSettings(reference_interval=5)),
+    # the plate forging at dx = 6.4 mm (605 particles): ghost dies, two symmetry planes
+    "plate": lambda: job_scene("plate_forging", ["--dx", "6.4e-3", "--time-scale", "100"]),
+    # the necking bar at dx = 2.1 mm, updated reference: a prescribed velocity on the end (its reaction compared)
+    "necking": lambda: job_scene("necking_bar", ["--dx", "2.1e-3", "--time-scale", "20", "--reference-interval", "1"]),
+    "checkpoint": block_scene,
+}
 
 
 def compare(a: dict[str, np.ndarray], b: dict[str, np.ndarray], names) -> dict[str, list]:
@@ -69,8 +85,9 @@ def run(case: str, comm: Comm) -> dict | None:
         except ws.InputError as err:
             return {"refused": str(err)}
         return {"refused": None}
-    scene, settings = plate_scene() if case == "plate" else block_scene()
+    scene, settings = SCENES[case]()
     die = scene.dies[0].name if scene.dies else None
+    end = scene.prescribed[0].name if scene.prescribed else None
     parted = DecomposedSimulation(scene, settings, comm)
     forces, half = [], STEPS // 2
     ckpt = Path(tempfile.gettempdir()) / f"parallel_case_{case}.npz"
@@ -78,7 +95,7 @@ def run(case: str, comm: Comm) -> dict | None:
         if case == "checkpoint" and k == half:
             parted.checkpoint(ckpt)
         parted.step()
-        forces.append(parted.die_reaction(die) if die else np.zeros(3))
+        forces.append(parted.die_reaction(die) if die else parted.reaction(end) if end else np.zeros(3))
     state, energies = parted.state(), parted.energies()
     if comm.rank != 0:
         return None
@@ -86,7 +103,7 @@ def run(case: str, comm: Comm) -> dict | None:
     single_forces = []
     for _ in range(STEPS):
         single.step()
-        single_forces.append(single.die_reaction(die) if die else np.zeros(3))
+        single_forces.append(single.die_reaction(die) if die else single.reaction(end) if end else np.zeros(3))
     result = {
         "particles": scene.body.count,
         "ranks": comm.size,

@@ -62,6 +62,21 @@ def test_plate_on_two_ranks_is_the_single_rank_run(tmp_path: Path) -> None:
     _assert_same_run(r)
 
 
+def test_reference_kept_over_windows_while_particles_change_rank(tmp_path: Path) -> None:
+    """The flying block with the reference kept over 5 steps (reference_interval = 5): particles change rank inside
+    a window, and the new rank rebuilds the lists of the kept reference: the single-rank state to the bit."""
+    r = _run_case("block_windows", tmp_path)
+    assert r["decompositions"] >= 4
+    _assert_same_run(r)
+
+
+def test_necking_bar_with_a_prescribed_end_on_two_ranks(tmp_path: Path) -> None:
+    """The necking bar at dx = 2.1 mm: the prescribed end velocity on the particles of one rank; the state to the
+    bit and the end's reaction (summed over the ranks in rank order) to round-off."""
+    r = _run_case("necking", tmp_path)
+    _assert_same_run(r)
+
+
 def test_checkpoint_of_two_ranks_resumes_on_one(tmp_path: Path) -> None:
     """Issue test 3: a checkpoint written by the two ranks half way, resumed on one rank, reaches the uninterrupted
     run's state to the bit."""

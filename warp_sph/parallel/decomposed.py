@@ -57,7 +57,6 @@ UNSUPPORTED = (
     ("verlet_skin", "a Verlet skin (solver.verlet_skin)"),
     ("reorder_interval", "re-sorting the rows (solver.reorder_interval)"),
     ("angular_momentum_projection", "the angular-momentum projection"),
-    ("prescribed", "prescribed velocities"),
     ("presses", "presses"),
 )
 
@@ -77,7 +76,7 @@ class DecomposedSimulation:
     Raises:
         InputError: Before any work, for more ranks than particles or a rank left without particles, and for
             what the decomposition does not handle yet (a hot run, a Verlet skin, re-sorted rows, the angular
-            projection, prescribed velocities, presses, a reference not renewed every step).
+            projection, presses).
     """
 
     def __init__(
@@ -86,16 +85,11 @@ class DecomposedSimulation:
         self.comm = comm or Comm()
         self.scene, self.body = scene, scene.body
         for key, what in UNSUPPORTED:
-            value = getattr(settings, key, None) if key not in ("heat", "prescribed") else getattr(scene, key)
+            value = getattr(settings, key, None) if key != "heat" else scene.heat
             if key == "presses":
                 value = any(getattr(d, "press", None) is not None for d in scene.dies)
             if value:
                 raise InputError(f"a decomposed run does not handle {what} yet: run it on one rank.")
-        if settings.reference_interval != 1:
-            raise InputError(
-                f"a decomposed run renews the reference every step (reference_interval = 1), not "
-                f"{settings.reference_interval}: run it on one rank."
-            )
         self.support = 2.0 * settings.h_over_dx * self.body.dx
         self.margin = float(self.body.dx if margin is None else margin)
         if not self.margin > 0:
@@ -113,7 +107,9 @@ class DecomposedSimulation:
         self.decompositions = 0
         # every rank holds the whole body at the start: each sends a share of it to the first decomposition
         share = np.arange(self.comm.rank, self.body.count, self.comm.size)
-        state = {"ids": share, "positions": self.body.positions[share], "arrays": None}
+        state = {"ids": share, "positions": kpos[share], "arrays": None}
+        # each prescribed set as a mask over the body (a rank keeps the sets it holds particles of)
+        self.prescribed_masks = {pv.name: pv.mask(self.body.positions) for pv in scene.prescribed}
         self._decompose(state, previous=None)
 
     # ------------------------------------------------------------------ decomposition
@@ -129,9 +125,9 @@ class DecomposedSimulation:
         return slabs_by_count(np.concatenate([p[1] for p in parts])[order], self.comm.size)
 
     def _decompose(self, state: dict[str, Any], previous: Simulation | None) -> None:
-        """Owners and halos from the owned particles' positions in ``state`` (their ids, positions at t_n and, after
-        the first, committed arrays), the particles sent to the ranks that own or need them, and this rank's
-        Simulation built on its rows."""
+        """Owners and halos from the owned particles' positions in ``state`` (their ids, their kernel coordinates:
+        the reference positions the neighbour lists are built on, and, after the first, their committed arrays), the
+        particles sent to the ranks that own or need them, and this rank's Simulation built on its rows."""
         comm = self.comm
         ids, x = state["ids"], state["positions"]
         self.slabs = self._slabs(ids, x)
@@ -151,7 +147,10 @@ class DecomposedSimulation:
         if len(np.unique(self.ids)) != len(self.ids):
             raise RuntimeError("a particle reached a rank twice in the decomposition")
         local_scene = dataclasses.replace(
-            self.scene, body=self.body.subset(self.ids), initial_velocity=self.v0[self.ids]
+            self.scene,
+            body=self.body.subset(self.ids),
+            initial_velocity=self.v0[self.ids],
+            prescribed=self._local_prescribed(),
         )
         sim = Simulation(local_scene, self.settings)
         if arrays is not None:  # the committed state of the particles, and where the run stands
@@ -163,6 +162,7 @@ class DecomposedSimulation:
             sim.dies.points = [p.copy() for p in previous.dies.points]
             sim.dies.start_points = [p.copy() for p in previous.dies.start_points]
             sim.info = previous.info
+            sim.reference_fresh = previous.reference_fresh
         sim.kinetic0 = self.kinetic0
         owned = (self.owner == comm.rank).astype(np.float64)
         with wp.ScopedDevice(sim.device):
@@ -170,15 +170,32 @@ class DecomposedSimulation:
             sim.reductions = OwnedReductions(sim.n, self.owned, comm)
         sim.integrator.halo = HaloExchange(comm, sim.particles, self.ids, self.owner)
         sim.time_step.global_min = comm.min
+        if arrays is not None and not sim.reference_fresh:  # a kept reference (reference_interval != 1): its lists
+            sim.update_neighbours()
         self.sim = sim
         self.owned_rows = np.flatnonzero(owned > 0)
-        self.x_at_decomposition = sim.state.x_n.numpy()[self.owned_rows].copy()
+        self.k_at_decomposition = sim.particles.K.numpy()[self.owned_rows].copy()
         self.decompositions += 1
+
+    def _local_prescribed(self) -> list:
+        """The scene's prescribed-velocity sets restricted to this rank's rows (the sets it holds particles of)."""
+        local = []
+        for pv in self.scene.prescribed:
+            mask = self.prescribed_masks[pv.name]
+            here = mask[self.ids]
+            if not here.any():
+                continue
+            velocity = pv.velocity
+            if pv.per_particle:  # one velocity per selected particle: those of this rank's rows
+                rows = np.searchsorted(np.flatnonzero(mask), self.ids[here])  # their places among the selected
+                velocity = np.asarray(pv.velocity, dtype=float)[rows]
+            local.append(dataclasses.replace(pv, selection=here, velocity=velocity))
+        return local
 
     def _redecompose_if_needed(self) -> None:
         """A new decomposition once some particle has moved more than half the margin since the last."""
-        x = self.sim.state.x_n.numpy()[self.owned_rows]
-        moved = float(np.max(np.linalg.norm(x - self.x_at_decomposition, axis=1), initial=0.0))
+        x = self.sim.particles.K.numpy()[self.owned_rows]
+        moved = float(np.max(np.linalg.norm(x - self.k_at_decomposition, axis=1), initial=0.0))
         if self.comm.max(moved) <= 0.5 * self.margin:
             return
         committed = self.sim.state.committed()
@@ -223,6 +240,13 @@ class DecomposedSimulation:
     def die_reaction(self, name: str) -> np.ndarray:
         """Force [N] of the whole body on die ``name`` over the last step."""
         return self.sim.die_reaction(name)
+
+    def reaction(self, name: str) -> np.ndarray:
+        """Force [N] exerted on the whole body by the prescribed-velocity set ``name`` over the last step."""
+        if name not in self.prescribed_masks:
+            raise InputError(f"no prescribed-velocity set '{name}': the sets are {list(self.prescribed_masks)}.")
+        mine = self.prescribed_masks[name][self.ids] & (self.owner == self.comm.rank)
+        return self.comm.sum(np.sum(self.sim.state.reaction.numpy()[mine], axis=0))
 
     def gather(self, arrays: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
         """Per-row arrays of this rank's rows, their owned rows from every rank put together in the body's order
