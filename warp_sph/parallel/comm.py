@@ -31,6 +31,22 @@ class Comm:
         self.mpi = mpi_comm
         self.rank: int = mpi_comm.Get_rank()
         self.size: int = mpi_comm.Get_size()
+        # this rank's place among the ranks of its host (which GPU it takes)
+        from mpi4py import MPI
+
+        self.local_rank: int = mpi_comm.Split_type(MPI.COMM_TYPE_SHARED).Get_rank()
+
+    def device(self, device: str) -> str:
+        """The Warp device of this rank: ``cuda`` alone becomes ``cuda:<local rank>`` (one GPU a rank, cycling over
+        the host's GPUs); any other name stays as it is."""
+        if device != "cuda":
+            return device
+        import warp as wp
+
+        count = wp.get_cuda_device_count()
+        if count == 0:
+            raise InputError("device 'cuda': this host has no CUDA GPU; use device 'cpu'.")
+        return f"cuda:{self.local_rank % count}"
 
     def allgather(self, value: Any) -> list[Any]:
         """Every rank's ``value``, in rank order."""

@@ -66,8 +66,8 @@ class DecomposedSimulation:
 
     Args:
         scene: The whole scene (every rank builds the same one).
-        settings: The solver settings (the same on every rank); ``device`` may differ per rank (``cuda:<local
-            rank>``).
+        settings: The solver settings (the same on every rank); ``device`` ``cuda`` puts each rank on a GPU of
+            its host (``cuda:<local rank>``).
         comm: The ranks (default: MPI's world).
         margin: How far [m] beyond the kernel support the halo reaches (default dx): the halo and the owners stay
             valid while no particle has moved more than half of it since the last decomposition; then the
@@ -98,7 +98,7 @@ class DecomposedSimulation:
         kpos = self.body.kernel_positions if self.body.kernel_positions is not None else self.body.positions
         extent = kpos.max(axis=0) - kpos.min(axis=0)
         dim = settings.grid_dim or int(np.clip(np.ceil(extent.max() / self.support) + 4, 8, 128))
-        self.settings = dataclasses.replace(settings, grid_dim=dim)
+        self.settings = dataclasses.replace(settings, grid_dim=dim, device=self.comm.device(settings.device))
         mat = scene.material
         rho0 = mat.rho0 * settings.mass_scaling
         v0 = scene.velocity0()

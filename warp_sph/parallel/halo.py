@@ -7,6 +7,9 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 import numpy as np
+import warp as wp
+
+from warp_sph.kernels import halo as halo_kernels
 
 if TYPE_CHECKING:
     from warp_sph.kernels.particles import Particles
@@ -27,26 +30,38 @@ class HaloExchange:
         self.comm, self.particles = comm, particles
         halo = np.flatnonzero(owner != comm.rank)
         # the rows this rank receives from each owner, and the global indices it asks for
-        self.recv_rows = [halo[owner[halo] == r] for r in range(comm.size)]
-        asked = comm.alltoall([ids[rows] for rows in self.recv_rows])
+        recv = [halo[owner[halo] == r] for r in range(comm.size)]
+        asked = comm.alltoall([ids[rows] for rows in recv])
         # the rows of this rank each other rank asked for (global indices to rows: ids increase)
-        self.send_rows = [np.searchsorted(ids, wanted) for wanted in asked]
-        for r, (rows, wanted) in enumerate(zip(self.send_rows, asked, strict=True)):
+        send = [np.searchsorted(ids, wanted) for wanted in asked]
+        for r, (rows, wanted) in enumerate(zip(send, asked, strict=True)):
             if len(wanted) and not np.array_equal(ids[np.minimum(rows, len(ids) - 1)], wanted):
                 raise RuntimeError(f"rank {comm.rank} was asked by rank {r} for particles it does not hold")
+        device = particles.x.device
+        # one index array a peer, on the device: the messages are packed and unpacked there
+        self.send_rows = [wp.array(rows.astype(np.int32), dtype=wp.int32, device=device) for rows in send]
+        self.recv_rows = [wp.array(rows.astype(np.int32), dtype=wp.int32, device=device) for rows in recv]
         self.bytes_sent = 0  # over the run [B]
+        self.exchanges = 0
 
     def exchange(self, names: tuple[str, ...]) -> None:
         """Copy the fields ``names`` of :class:`~warp_sph.kernels.particles.Particles` from each owner into the
-        halo rows of every rank (one message between each pair of ranks)."""
-        arrays = [getattr(self.particles, n) for n in names]
-        host = [a.numpy() for a in arrays]
-        out = [[h[rows] for h in host] for rows in self.send_rows]
+        halo rows of every rank: per peer, the rows it needs gathered on the device into one buffer a field, one
+        message, and the buffers it sends scattered into the halo rows."""
+        fields = [getattr(self.particles, n) for n in names]
+        out = []
+        for rows in self.send_rows:
+            part = []
+            for f in fields:
+                buf = wp.empty(rows.shape[0], dtype=f.dtype, device=f.device)
+                if rows.shape[0]:
+                    halo_kernels.eval_gather_rows(f, rows, buf)
+                part.append(buf.numpy())
+            out.append(part)
         self.bytes_sent += sum(b.nbytes for part in out for b in part)
+        self.exchanges += 1
         got = self.comm.alltoall(out)
-        for k, (a, h) in enumerate(zip(arrays, host, strict=True)):
-            for rows, part in zip(self.recv_rows, got, strict=True):
-                if len(rows):
-                    h[rows] = part[k]
-            if a.device.is_cuda:  # a host copy: back to the device (on the CPU, .numpy() is the array itself)
-                a.assign(h)
+        for rows, part in zip(self.recv_rows, got, strict=True):
+            if rows.shape[0]:
+                for f, values in zip(fields, part, strict=True):
+                    halo_kernels.eval_scatter_rows(wp.array(values, dtype=f.dtype, device=f.device), rows, f)
