@@ -9,10 +9,10 @@ energies.
 
 Cases (:data:`SCENES`): ``block`` (a plastic copper block flying along its long axis through the cut between the
 ranks, so its particles move to the other rank with their state), ``block_windows`` (the same with the reference
-kept over 5 steps), ``plate`` (the plate forging at a coarse spacing: ghost dies, symmetry planes), ``necking`` (the
-necking bar: a prescribed velocity, its reaction compared as the die force), ``checkpoint`` (the block written to a
-checkpoint by the ranks half way, which one rank then resumes from), ``refused`` (a hot scene: refused on every
-rank before any work).
+kept over 5 steps), ``hot_block`` (the same hot, cooling in air), ``plate`` (the plate forging at a coarse spacing:
+ghost dies, symmetry planes), ``necking`` (the necking bar: a prescribed velocity, its reaction compared as the die
+force), ``checkpoint`` (the block written to a checkpoint by the ranks half way, which one rank then resumes from),
+``refused`` (a Verlet skin: refused on every rank before any work).
 """
 
 from __future__ import annotations
@@ -32,6 +32,7 @@ import warp_sph as ws  # noqa: E402
 from warp_sph.parallel import Comm, DecomposedSimulation  # noqa: E402
 
 STEPS = 200
+ENERGIES = ("kinetic", "elastic", "plastic", "external", "heat_content_change", "heat_from_air", "plastic_heat")
 FIELDS = ("x_n", "v_n", "F", "H", "J", "V", "bbar_e", "e_p", "plastic_work", "die_work", "numerical_dissipation")
 
 
@@ -42,6 +43,14 @@ def block_scene() -> tuple[ws.Scene, ws.SolverSettings]:
     body = ws.box((0, 0, 0), (6 * dx, 6 * dx, 12 * dx), dx)
     v0 = np.random.default_rng(0).normal(scale=20.0, size=(body.count, 3)) + np.array([0.0, 0.0, 300.0])
     return ws.Scene(body, ws.Material.copper(), initial_velocity=v0, name="flying-block"), ws.SolverSettings()
+
+
+def hot_block_scene() -> tuple[ws.Scene, ws.SolverSettings]:
+    """The flying block at 900 K in air at 293 K (copper's k and c, expansion 1.7e-5 1/K)."""
+    scene, settings = block_scene()
+    hot = dataclasses.replace(scene.material, thermal=ws.ThermalProperties(390.0, 385.0, expansion=1.7e-5))
+    heat = ws.HeatConditions(900.0, air_film=20.0, emissivity=0.5)
+    return dataclasses.replace(scene, material=hot, heat=heat, name="hot-flying-block"), settings
 
 
 def job_scene(name: str, argv: list[str]) -> tuple[ws.Scene, ws.SolverSettings]:
@@ -59,6 +68,8 @@ SCENES = {
     "block": block_scene,
     # the same with the reference kept over windows of 5 steps (particles change rank inside a window)
     "block_windows": lambda: (block_scene()[0], ws.SolverSettings(reference_interval=5)),
+    # the flying block hot (900 K in air at 293 K: conduction, convection and radiation, plastic heat)
+    "hot_block": lambda: hot_block_scene(),
     # the plate forging at dx = 6.4 mm (605 particles): ghost dies, two symmetry planes
     "plate": lambda: job_scene("plate_forging", ["--dx", "6.4e-3", "--time-scale", "100"]),
     # the necking bar at dx = 2.1 mm, updated reference: a prescribed velocity on the end (its reaction compared)
@@ -78,10 +89,9 @@ def compare(a: dict[str, np.ndarray], b: dict[str, np.ndarray], names) -> dict[s
 
 def run(case: str, comm: Comm) -> dict | None:
     if case == "refused":
-        hot = dataclasses.replace(ws.Material.copper(), thermal=ws.ThermalProperties(390.0, 385.0))
-        scene = ws.Scene(ws.box((0, 0, 0), (8e-3,) * 3, 1e-3), hot, name="hot", heat=ws.HeatConditions(900.0))
+        scene = ws.Scene(ws.box((0, 0, 0), (8e-3,) * 3, 1e-3), ws.Material.copper(), name="block")
         try:
-            DecomposedSimulation(scene, ws.SolverSettings(), comm)
+            DecomposedSimulation(scene, ws.SolverSettings(verlet_skin=0.3), comm)
         except ws.InputError as err:
             return {"refused": str(err)}
         return {"refused": None}
@@ -104,12 +114,16 @@ def run(case: str, comm: Comm) -> dict | None:
     for _ in range(STEPS):
         single.step()
         single_forces.append(single.die_reaction(die) if die else single.reaction(end) if end else np.zeros(3))
+    if scene.heat is not None:
+        single_state = {f"heat_{k}": v for k, v in single.heat.committed().items()}
+        heat = compare(state, single_state, ("heat_T_n", "heat_heat_from_air", "heat_plastic_heat"))
     result = {
+        "heat": heat if scene.heat is not None else {},
         "particles": scene.body.count,
         "ranks": comm.size,
         "decompositions": parted.decompositions,
         "state": compare(state, single.state.numpy(), FIELDS),
-        "energies": compare(energies, single.energies(), ("kinetic", "elastic", "plastic", "external")),
+        "energies": compare(energies, single.energies(), ENERGIES[: 4 if scene.heat is None else None]),
         "die_force": compare({"f": np.array(forces)}, {"f": np.array(single_forces)}, ("f",))["f"],
         "halo_bytes_rank0": parted.halo_bytes(),
     }

@@ -37,7 +37,7 @@ def _run_case(case: str, tmp_path: Path) -> dict:
 
 
 def _assert_same_run(r: dict) -> None:
-    for name, (bitwise, rel) in r["state"].items():
+    for name, (bitwise, rel) in [*r["state"].items(), *r["heat"].items()]:
         assert bitwise, f"state '{name}' differs between 2 ranks and 1 (largest relative difference {rel:.2e})"
     # sums over the particles add each rank's share in rank order: round-off (measured 0 to 9e-16)
     for name, (_, rel) in r["energies"].items():
@@ -51,6 +51,15 @@ def test_block_flying_through_the_cut_keeps_every_particle_and_its_state(tmp_pat
     to the bit: no particle lost (the ranks' particles put together are the body, each once), none changed."""
     r = _run_case("block", tmp_path)
     assert r["decompositions"] >= 4, "the block must have crossed the cut (particles moved between the ranks)"
+    _assert_same_run(r)
+
+
+def test_hot_block_on_two_ranks_is_the_single_rank_run(tmp_path: Path) -> None:
+    """The flying block at 900 K cooling in air: the temperature field moves with the particles between the ranks
+    (the halo rows' stage temperature and conduction scale from their owners); temperatures and booked heats to the
+    bit, the heat content and the heat from the air to round-off."""
+    r = _run_case("hot_block", tmp_path)
+    assert r["decompositions"] >= 4 and "heat_T_n" in r["heat"]
     _assert_same_run(r)
 
 
@@ -87,9 +96,9 @@ def test_checkpoint_of_two_ranks_resumes_on_one(tmp_path: Path) -> None:
 
 
 def test_what_the_decomposition_does_not_handle_is_refused_on_every_rank(tmp_path: Path) -> None:
-    """Issue test 4: a hot scene on 2 ranks is refused before any work, with the reason, on each rank (no hang)."""
+    """Issue test 4: a Verlet skin on 2 ranks is refused before any work, with the reason, on each rank (no hang)."""
     r = _run_case("refused", tmp_path)
-    assert r["refused"] and "heat" in r["refused"]
+    assert r["refused"] and "Verlet skin" in r["refused"]
 
 
 def test_slabs_by_count_split_the_body_evenly() -> None:

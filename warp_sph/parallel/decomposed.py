@@ -53,7 +53,6 @@ class OwnedReductions(Reductions):
 
 
 UNSUPPORTED = (
-    ("heat", "a hot run (heat transfer)"),
     ("verlet_skin", "a Verlet skin (solver.verlet_skin)"),
     ("reorder_interval", "re-sorting the rows (solver.reorder_interval)"),
     ("angular_momentum_projection", "the angular-momentum projection"),
@@ -75,8 +74,8 @@ class DecomposedSimulation:
 
     Raises:
         InputError: Before any work, for more ranks than particles or a rank left without particles, and for
-            what the decomposition does not handle yet (a hot run, a Verlet skin, re-sorted rows, the angular
-            projection, presses).
+            what the decomposition does not handle yet (a Verlet skin, re-sorted rows, the angular projection,
+            presses).
     """
 
     def __init__(
@@ -85,7 +84,7 @@ class DecomposedSimulation:
         self.comm = comm or Comm()
         self.scene, self.body = scene, scene.body
         for key, what in UNSUPPORTED:
-            value = getattr(settings, key, None) if key != "heat" else scene.heat
+            value = getattr(settings, key, None)
             if key == "presses":
                 value = any(getattr(d, "press", None) is not None for d in scene.dies)
             if value:
@@ -155,7 +154,9 @@ class DecomposedSimulation:
         sim = Simulation(local_scene, self.settings)
         if arrays is not None:  # the committed state of the particles, and where the run stands
             rows = {k: np.concatenate([s[2][k] for s in sent])[order] for k in sent[0][2]}
-            sim.state.load({k: v for k, v in rows.items() if not k.startswith("die_force_")})
+            sim.state.load({k: v for k, v in rows.items() if not k.startswith(("die_force_", "heat_"))})
+            if sim.heat is not None:
+                sim.heat.load({k[5:]: v for k, v in rows.items() if k.startswith("heat_")})
             for k, f in enumerate(sim.dies.rows()):
                 f.assign(rows[f"die_force_{k}"])
             sim.t, sim.step_count, sim.wall_s = previous.t, previous.step_count, previous.wall_s
@@ -170,6 +171,10 @@ class DecomposedSimulation:
             sim.reductions = OwnedReductions(sim.n, self.owned, comm)
         sim.integrator.halo = HaloExchange(comm, sim.particles, self.ids, self.owner)
         sim.time_step.global_min = comm.min
+        if sim.heat is not None:  # the conduction's stable step of the whole body; its reports over the ranks
+            sim.time_step.thermal = sim.heat.time_step = comm.min(sim.heat.time_step)
+            sim.heat.owned = owned > 0
+            sim.heat.combine = lambda how, value: getattr(comm, how)(value)
         if arrays is not None and not sim.reference_fresh:  # a kept reference (reference_interval != 1): its lists
             sim.update_neighbours()
         self.sim = sim
@@ -202,6 +207,8 @@ class DecomposedSimulation:
         arrays = {k: v[self.owned_rows] for k, v in committed.items()}
         for k, f in enumerate(self.sim.dies.rows()):
             arrays[f"die_force_{k}"] = f.numpy()[self.owned_rows].copy()
+        if self.sim.heat is not None:
+            arrays.update({f"heat_{k}": v[self.owned_rows] for k, v in self.sim.heat.committed().items()})
         state = {"ids": self.ids[self.owned_rows], "positions": x, "arrays": arrays}
         self._decompose(state, previous=self.sim)
 
@@ -257,8 +264,12 @@ class DecomposedSimulation:
         return {k: np.concatenate([p[1][k] for p in parts])[order] for k in arrays}
 
     def state(self) -> dict[str, np.ndarray]:
-        """Host copies of every particle array of the whole body, in the body's order."""
-        return self.gather(self.sim.state.numpy())
+        """Host copies of every particle array of the whole body, in the body's order (and, in a hot run, the
+        temperature field's committed arrays, prefixed ``heat_``)."""
+        arrays = self.sim.state.numpy()
+        if self.sim.heat is not None:
+            arrays.update({f"heat_{k}": v for k, v in self.sim.heat.committed().items()})
+        return self.gather(arrays)
 
     def snapshot(self) -> dict[str, object]:
         """The whole run's snapshot, as :meth:`Simulation.snapshot` writes it for one rank (the body's order), so

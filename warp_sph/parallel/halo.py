@@ -4,7 +4,7 @@ for a halo row (its own neighbours lie partly outside the rank)."""
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import warp as wp
@@ -44,11 +44,12 @@ class HaloExchange:
         self.bytes_sent = 0  # over the run [B]
         self.exchanges = 0
 
-    def exchange(self, names: tuple[str, ...]) -> None:
-        """Copy the fields ``names`` of :class:`~warp_sph.kernels.particles.Particles` from each owner into the
-        halo rows of every rank: per peer, the rows it needs gathered on the device into one buffer a field, one
-        message, and the buffers it sends scattered into the halo rows."""
-        fields = [getattr(self.particles, n) for n in names]
+    def exchange(self, names: tuple[str, ...], source: Any = None) -> None:
+        """Copy the fields ``names`` of :class:`~warp_sph.kernels.particles.Particles` (or of the struct ``source``,
+        e.g. the temperature field's) from each owner into the halo rows of every rank: per peer, the rows it needs
+        gathered on the device into one buffer a field, one message, and the buffers it sends scattered into the
+        halo rows."""
+        fields = [getattr(self.particles if source is None else source, n) for n in names]
         out = []
         for rows in self.send_rows:
             part = []

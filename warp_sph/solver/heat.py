@@ -79,6 +79,9 @@ class HeatTransfer:
         self.fields.T.assign(T0)
         ps.T_n = self.fields.T_n
         self.T_initial = wp.array(T0, dtype=wp.float64)  # [K] per row (moved with the rows)
+        # a decomposed run (warp_sph/parallel): the rows this rank owns, and how the ranks' shares combine
+        self.owned: np.ndarray | None = None
+        self.combine: Callable[[str, float], float] = lambda how, value: value
         p = ThermalParams()
         p.time_scale, p.mass_scaling = settings.time_scale, settings.mass_scaling
         p.taylor_quinney, p.friction_share = th_props.taylor_quinney, cond.friction_share
@@ -166,14 +169,17 @@ class HeatTransfer:
     def summary(self, total: Callable[[wp.array], float]) -> dict[str, float]:
         """Billet temperatures [K] and heats [J] at t_n: ``total`` sums a per-particle array deterministically."""
         th = self.fields
-        T = th.T_n.numpy()
-        m = self.ps.mass.numpy() / self.params.mass_scaling
+        rows = slice(None) if self.owned is None else self.owned
+        T = th.T_n.numpy()[rows]
+        T0 = self.T_initial.numpy()[rows]
+        m = self.ps.mass.numpy()[rows] / self.params.mass_scaling
         enthalpy = self.specific_enthalpy
+        add = self.combine
         return {
-            "mean_temperature": float(np.sum(m * T) / np.sum(m)),
-            "min_temperature": float(T.min()),
-            "max_temperature": float(T.max()),
-            "heat_content_change": float(np.sum(m * (enthalpy(T) - enthalpy(self.T_initial.numpy())))),
+            "mean_temperature": add("sum", float(np.sum(m * T))) / add("sum", float(np.sum(m))),
+            "min_temperature": add("min", float(T.min(initial=np.inf))),
+            "max_temperature": add("max", float(T.max(initial=-np.inf))),
+            "heat_content_change": add("sum", float(np.sum(m * (enthalpy(T) - enthalpy(T0))))),
             "heat_from_dies": total(th.heat_from_dies),
             "heat_from_air": total(th.heat_from_air),
             "plastic_heat": total(th.plastic_heat),

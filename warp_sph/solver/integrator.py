@@ -277,6 +277,8 @@ class Integrator:
                     dies.contact(t + t_out * dt, W / (B * dt), B * dt, dt)  # §6 rigid dies
             if self.halo is not None:  # a decomposed run: the stage's state of the halo rows from their owners
                 self.halo.exchange(STAGE_FIELDS)
+                if heat is not None:
+                    self.halo.exchange(("T",), heat.fields)
         with phase("commit"):
             self.commit()  # history from u^{n+1}; u^{n+1} becomes u^n
             if heat is not None:

@@ -297,8 +297,10 @@ class Simulation:
                 self.heat.find_surface(lists, planes)  # §11: the free surface that exchanges heat with the air
 
         max_count, regrowths = self.neighbour_search.update(ps.K, planes, die_images, correction_and_dt)
-        if self.integrator.halo is not None:  # a decomposed run: the halo rows' L from their owners
+        if self.integrator.halo is not None:  # a decomposed run: the halo rows' L (and heat scale) from the owners
             self.integrator.halo.exchange(("L",))
+            if self.heat is not None:
+                self.integrator.halo.exchange(("conduction_scale",), self.heat.fields)
         self._finish_time_step(max_count, regrowths)
 
     def _current_time_step(self) -> None:
