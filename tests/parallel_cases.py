@@ -12,7 +12,7 @@ ranks, so its particles move to the other rank with their state), ``block_window
 kept over 5 steps), ``hot_block`` (the same hot, cooling in air), ``plate`` (the plate forging at a coarse spacing:
 ghost dies, symmetry planes), ``necking`` (the necking bar: a prescribed velocity, its reaction compared as the die
 force), ``checkpoint`` (the block written to a checkpoint by the ranks half way, which one rank then resumes from),
-``refused`` (a Verlet skin: refused on every rank before any work).
+``press`` (a cube on a hydraulic press that stalls), ``refused`` (a Verlet skin: refused on every rank before any work).
 """
 
 from __future__ import annotations
@@ -53,6 +53,22 @@ def hot_block_scene() -> tuple[ws.Scene, ws.SolverSettings]:
     return dataclasses.replace(scene, material=hot, heat=heat, name="hot-flying-block"), settings
 
 
+def press_scene() -> tuple[ws.Scene, ws.SolverSettings]:
+    """One eighth of a 10 mm copper cube (symmetry planes x, y, z = 0) under a flat top die on a hydraulic press of
+    20 m/s and 25 kN (the whole cube's load: four times the model's), which the cube's resistance stalls."""
+    from warp_sph.dies import FlatDie
+    from warp_sph.presses import HydraulicPress
+
+    dx, half = 1e-3, 5e-3
+    body = ws.box((0, 0, 0), (half, half, half), dx, symmetry=[("x", 0.0), ("y", 0.0), ("z", 0.0)],
+                  node_faces=[("z", half)])  # fmt: skip
+    press = HydraulicPress(20.0, 25e3, ramp_time=5e-6)
+    press.load_factor = 4.0
+    top = FlatDie("top", point=(0, 0, half + 0.5 * dx), normal=(0, 0, -1), velocity=press, mu=0.0)
+    scene = ws.Scene(body, ws.Material.copper(), dies=[top], name="cube-on-a-press")
+    return scene, ws.SolverSettings(volume_dissipation=False)
+
+
 def job_scene(name: str, argv: list[str]) -> tuple[ws.Scene, ws.SolverSettings]:
     """The scene and settings of scenes/NAME.toml with the command-line options ``argv``."""
     from warp_sph.job.commands import job_from_args, parser
@@ -74,6 +90,8 @@ SCENES = {
     "plate": lambda: job_scene("plate_forging", ["--dx", "6.4e-3", "--time-scale", "100"]),
     # the necking bar at dx = 2.1 mm, updated reference: a prescribed velocity on the end (its reaction compared)
     "necking": lambda: job_scene("necking_bar", ["--dx", "2.1e-3", "--time-scale", "20", "--reference-interval", "1"]),
+    # the cube on a hydraulic press that stalls (the die's motion from the load summed over the ranks)
+    "press": press_scene,
     "checkpoint": block_scene,
 }
 
@@ -104,14 +122,17 @@ def run(case: str, comm: Comm) -> dict | None:
     for k in range(STEPS):
         if case == "checkpoint" and k == half:
             parted.checkpoint(ckpt)
+        if parted.sim.finished:  # a press ended the run
+            break
         parted.step()
         forces.append(parted.die_reaction(die) if die else parted.reaction(end) if end else np.zeros(3))
     state, energies = parted.state(), parted.energies()
     if comm.rank != 0:
         return None
+    scene, settings = SCENES[case]()  # built again: a press is the state of its die's motion
     single = ws.Simulation(scene, settings)
     single_forces = []
-    for _ in range(STEPS):
+    for _ in range(len(forces)):
         single.step()
         single_forces.append(single.die_reaction(die) if die else single.reaction(end) if end else np.zeros(3))
     if scene.heat is not None:
@@ -126,6 +147,8 @@ def run(case: str, comm: Comm) -> dict | None:
         "energies": compare(energies, single.energies(), ENERGIES[: 4 if scene.heat is None else None]),
         "die_force": compare({"f": np.array(forces)}, {"f": np.array(single_forces)}, ("f",))["f"],
         "halo_bytes_rank0": parted.halo_bytes(),
+        "steps": len(forces),
+        "finished": [parted.sim.finished, single.finished],
     }
     if case == "checkpoint":  # one rank resumes the ranks' checkpoint: the uninterrupted run's state
         resumed = ws.Simulation(scene, settings)

@@ -86,6 +86,15 @@ def test_necking_bar_with_a_prescribed_end_on_two_ranks(tmp_path: Path) -> None:
     _assert_same_run(r)
 
 
+def test_press_driven_by_the_load_of_both_ranks(tmp_path: Path) -> None:
+    """A cube on a hydraulic press: the ram's motion follows the die force summed over the ranks, so both runs
+    stall at the same step with the same load and stroke, and the state is the single-rank state to the bit."""
+    r = _run_case("press", tmp_path)
+    parted, single = r["finished"]
+    assert parted is not None and "capacity" in parted and parted == single
+    _assert_same_run(r)
+
+
 def test_checkpoint_of_two_ranks_resumes_on_one(tmp_path: Path) -> None:
     """Issue test 3: a checkpoint written by the two ranks half way, resumed on one rank, reaches the uninterrupted
     run's state to the bit."""

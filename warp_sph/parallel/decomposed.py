@@ -56,7 +56,6 @@ UNSUPPORTED = (
     ("verlet_skin", "a Verlet skin (solver.verlet_skin)"),
     ("reorder_interval", "re-sorting the rows (solver.reorder_interval)"),
     ("angular_momentum_projection", "the angular-momentum projection"),
-    ("presses", "presses"),
 )
 
 
@@ -74,8 +73,7 @@ class DecomposedSimulation:
 
     Raises:
         InputError: Before any work, for more ranks than particles or a rank left without particles, and for
-            what the decomposition does not handle yet (a Verlet skin, re-sorted rows, the angular projection,
-            presses).
+            what the decomposition does not handle yet (a Verlet skin, re-sorted rows, the angular projection).
     """
 
     def __init__(
@@ -85,8 +83,6 @@ class DecomposedSimulation:
         self.scene, self.body = scene, scene.body
         for key, what in UNSUPPORTED:
             value = getattr(settings, key, None)
-            if key == "presses":
-                value = any(getattr(d, "press", None) is not None for d in scene.dies)
             if value:
                 raise InputError(f"a decomposed run does not handle {what} yet: run it on one rank.")
         self.support = 2.0 * settings.h_over_dx * self.body.dx
