@@ -34,6 +34,16 @@ from warp_sph.kernels.neighbour_list import NeighbourList
 wp.set_module_options({"enable_backward": False})
 
 
+@wp.kernel
+def displacement_since_build(
+    X: wp.array(dtype=wp.vec3d), X_built: wp.array(dtype=wp.vec3d), minus_displacement: wp.array(dtype=wp.float64)
+):
+    """-|X_a - X_built[a]| [m], as :func:`select_neighbours` books it: the skin's check between builds (a decomposed
+    run decides with it, before the next build, whether the candidates are rebuilt)."""
+    a = wp.tid()
+    minus_displacement[a] = -wp.length(X[a] - X_built[a])
+
+
 @wp.func
 def image_code_valid(code: wp.int32, planes: MirrorPlanes) -> wp.bool:
     """Whether image code (reflection bits 0-2, upper-plane bits 3-5) names planes that exist."""
@@ -205,6 +215,11 @@ def eval_neighbour_list(
     """The lists of all particles and mirror images within ``radius`` [m] of each X_a [m], from the hash grid built
     on X; the largest true count into ``max_count[0]`` (preset to 0)."""
     wp.launch(build_neighbour_list, dim=X.shape[0], inputs=[grid, X, radius, planes, nl, max_count])
+
+
+def eval_displacement_since_build(X: wp.array, X_built: wp.array, minus_displacement: wp.array) -> None:
+    """-|X_a - X_built[a]| [m] of every row (as the selection books it)."""
+    wp.launch(displacement_since_build, dim=X.shape[0], inputs=[X, X_built, minus_displacement])
 
 
 def eval_select_neighbours(

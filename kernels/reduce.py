@@ -82,8 +82,20 @@ def eval_cfl_time_step(
 
 
 def eval_gather_rows(src: wp.array, order: wp.array, dst: wp.array) -> None:
-    """dst[i] = src[order[i]] for every row."""
+    """dst[i] = src[order[i]] for every row of ``order`` (a permutation, or the rows a halo message packs)."""
     wp.launch(gather_rows, dim=order.shape[0], inputs=[src, order, dst])
+
+
+@wp.kernel
+def scatter_rows(src: wp.array(dtype=Any), rows: wp.array(dtype=wp.int32), dst: wp.array(dtype=Any)):
+    """dst[rows[i]] = src[i]: a received halo message unpacked into its rows (warp_sph/parallel/halo.py)."""
+    i = wp.tid()
+    dst[rows[i]] = src[i]
+
+
+def eval_scatter_rows(src: wp.array, rows: wp.array, dst: wp.array) -> None:
+    """dst[rows[i]] = src[i] for every row of ``rows``."""
+    wp.launch(scatter_rows, dim=rows.shape[0], inputs=[src, rows, dst])
 
 
 @wp.kernel

@@ -12,7 +12,8 @@ ranks, so its particles move to the other rank with their state), ``block_window
 kept over 5 steps), ``hot_block`` (the same hot, cooling in air), ``plate`` (the plate forging at a coarse spacing:
 ghost dies, symmetry planes), ``necking`` (the necking bar: a prescribed velocity, its reaction compared as the die
 force), ``checkpoint`` (the block written to a checkpoint by the ranks half way, which one rank then resumes from),
-``press`` (a cube on a hydraulic press that stalls), ``refused`` (a Verlet skin: refused on every rank before any work).
+``press`` (a cube on a hydraulic press that stalls), ``block_skin`` (the block
+with a Verlet skin), ``refused`` (re-sorted rows: refused on every rank before any work).
 """
 
 from __future__ import annotations
@@ -86,6 +87,8 @@ SCENES = {
     "block_windows": lambda: (block_scene()[0], ws.SolverSettings(reference_interval=5)),
     # the flying block hot (900 K in air at 293 K: conduction, convection and radiation, plastic heat)
     "hot_block": lambda: hot_block_scene(),
+    # the flying block with a Verlet skin of 0.3 dx (the ranks' particles change where the candidates are rebuilt)
+    "block_skin": lambda: (block_scene()[0], ws.SolverSettings(verlet_skin=0.3)),
     # the plate forging at dx = 6.4 mm (605 particles): ghost dies, two symmetry planes
     "plate": lambda: job_scene("plate_forging", ["--dx", "6.4e-3", "--time-scale", "100"]),
     # the necking bar at dx = 2.1 mm, updated reference: a prescribed velocity on the end (its reaction compared)
@@ -109,7 +112,7 @@ def run(case: str, comm: Comm) -> dict | None:
     if case == "refused":
         scene = ws.Scene(ws.box((0, 0, 0), (8e-3,) * 3, 1e-3), ws.Material.copper(), name="block")
         try:
-            DecomposedSimulation(scene, ws.SolverSettings(verlet_skin=0.3), comm)
+            DecomposedSimulation(scene, ws.SolverSettings(reorder_interval=10), comm)
         except ws.InputError as err:
             return {"refused": str(err)}
         return {"refused": None}

@@ -54,6 +54,15 @@ def test_block_flying_through_the_cut_keeps_every_particle_and_its_state(tmp_pat
     _assert_same_run(r)
 
 
+def test_verlet_skin_on_two_ranks_rebuilds_where_one_rank_does(tmp_path: Path) -> None:
+    """The flying block with a Verlet skin of 0.3 dx: the halo holds the candidates, and the particles change rank
+    exactly where the single-rank run rebuilds its candidates (decided by the same check over all ranks), so the
+    neighbours keep the single-rank order: the state to the bit."""
+    r = _run_case("block_skin", tmp_path)
+    assert r["decompositions"] >= 10, "the skin must have been rebuilt (and the ranks' particles moved) often"
+    _assert_same_run(r)
+
+
 def test_hot_block_on_two_ranks_is_the_single_rank_run(tmp_path: Path) -> None:
     """The flying block at 900 K cooling in air: the temperature field moves with the particles between the ranks
     (the halo rows' stage temperature and conduction scale from their owners); temperatures and booked heats to the
@@ -105,9 +114,10 @@ def test_checkpoint_of_two_ranks_resumes_on_one(tmp_path: Path) -> None:
 
 
 def test_what_the_decomposition_does_not_handle_is_refused_on_every_rank(tmp_path: Path) -> None:
-    """Issue test 4: a Verlet skin on 2 ranks is refused before any work, with the reason, on each rank (no hang)."""
+    """Issue test 4: re-sorted rows on 2 ranks are refused before any work, with the reason, on each rank (no
+    hang)."""
     r = _run_case("refused", tmp_path)
-    assert r["refused"] and "Verlet skin" in r["refused"]
+    assert r["refused"] and "re-sorting the rows" in r["refused"]
 
 
 def test_slabs_by_count_split_the_body_evenly() -> None:

@@ -53,7 +53,6 @@ class OwnedReductions(Reductions):
 
 
 UNSUPPORTED = (
-    ("verlet_skin", "a Verlet skin (solver.verlet_skin)"),
     ("reorder_interval", "re-sorting the rows (solver.reorder_interval)"),
     ("angular_momentum_projection", "the angular-momentum projection"),
 )
@@ -67,13 +66,14 @@ class DecomposedSimulation:
         settings: The solver settings (the same on every rank); ``device`` ``cuda`` puts each rank on a GPU of
             its host (``cuda:<local rank>``).
         comm: The ranks (default: MPI's world).
-        margin: How far [m] beyond the kernel support the halo reaches (default dx): the halo and the owners stay
-            valid while no particle has moved more than half of it since the last decomposition; then the
-            particles move to their new owners, with all their state, and the halos are rebuilt.
+        margin: How far [m] beyond the kernel support the halo reaches (default dx; with a Verlet skin, the skin):
+            the halo and the owners stay valid while no particle has moved more than half of it since the last
+            decomposition; then the particles move to their new owners, with all their state, and the halos are
+            rebuilt (with a skin: where the candidates are rebuilt).
 
     Raises:
         InputError: Before any work, for more ranks than particles or a rank left without particles, and for
-            what the decomposition does not handle yet (a Verlet skin, re-sorted rows, the angular projection).
+            what the decomposition does not handle yet (re-sorted rows, the angular projection).
     """
 
     def __init__(
@@ -87,6 +87,9 @@ class DecomposedSimulation:
                 raise InputError(f"a decomposed run does not handle {what} yet: run it on one rank.")
         self.support = 2.0 * settings.h_over_dx * self.body.dx
         self.margin = float(self.body.dx if margin is None else margin)
+        self.skin = settings.verlet_skin * self.body.dx
+        if self.skin > 0:  # the halo holds the candidates (support + skin); new ones where the skin's check rebuilds
+            self.margin = self.skin
         if not self.margin > 0:
             raise InputError(f"margin = {self.margin} m must be positive (default: dx).")
         # one hash grid for every rank (its size sets the order in which a query meets the particles)
@@ -194,11 +197,16 @@ class DecomposedSimulation:
         return local
 
     def _redecompose_if_needed(self) -> None:
-        """A new decomposition once some particle has moved more than half the margin since the last."""
+        """A new decomposition once some particle has moved more than half the margin since the last; with a
+        Verlet skin, exactly where the single-rank run would rebuild its candidates (the skin is the margin)."""
         x = self.sim.particles.K.numpy()[self.owned_rows]
-        moved = float(np.max(np.linalg.norm(x - self.k_at_decomposition, axis=1), initial=0.0))
-        if self.comm.max(moved) <= 0.5 * self.margin:
-            return
+        if self.skin > 0:
+            if not self.comm.any(self.sim.neighbour_search.candidates_due(self.sim.particles.K)):
+                return
+        else:
+            moved = float(np.max(np.linalg.norm(x - self.k_at_decomposition, axis=1), initial=0.0))
+            if self.comm.max(moved) <= 0.5 * self.margin:
+                return
         committed = self.sim.state.committed()
         arrays = {k: v[self.owned_rows] for k, v in committed.items()}
         for k, f in enumerate(self.sim.dies.rows()):

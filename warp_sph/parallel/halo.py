@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import warp as wp
 
-from warp_sph.kernels import halo as halo_kernels
+from warp_sph.kernels import reduce
 
 if TYPE_CHECKING:
     from warp_sph.kernels.particles import Particles
@@ -56,7 +56,7 @@ class HaloExchange:
             for f in fields:
                 buf = wp.empty(rows.shape[0], dtype=f.dtype, device=f.device)
                 if rows.shape[0]:
-                    halo_kernels.eval_gather_rows(f, rows, buf)
+                    reduce.eval_gather_rows(f, rows, buf)
                 part.append(buf.numpy())
             out.append(part)
         self.bytes_sent += sum(b.nbytes for part in out for b in part)
@@ -65,4 +65,4 @@ class HaloExchange:
         for rows, part in zip(self.recv_rows, got, strict=True):
             if rows.shape[0]:
                 for f, values in zip(fields, part, strict=True):
-                    halo_kernels.eval_scatter_rows(wp.array(values, dtype=f.dtype, device=f.device), rows, f)
+                    reduce.eval_scatter_rows(wp.array(values, dtype=f.dtype, device=f.device), rows, f)

@@ -145,6 +145,15 @@ class NeighbourSearch:
         self.candidates_stale = False
         self.candidate_builds += 1
 
+    @on_device
+    def candidates_due(self, K: wp.array) -> bool:
+        """Whether the next build will rebuild the Verlet candidates (some particle of the kernel coordinates K [m]
+        more than half the skin from where they were built), decided as the build decides it."""
+        if self.skin <= 0 or self.candidates_stale:
+            return self.skin > 0
+        neighbours.eval_displacement_since_build(K, self.X_built, self.minus_displacement)
+        return self._largest_displacement() > 0.5 * self.skin
+
     def _largest_displacement(self) -> float:
         """max_a |X_a - X_built[a]| [m] (a deterministic chunked reduction)."""
         reduce.eval_chunk_min(self.minus_displacement, self.chunk, self.partial_displacement)
