@@ -143,3 +143,42 @@ def test_bad_decompositions_are_refused(positions: np.ndarray, ranks: int, messa
     """More ranks than particles, a rank left empty: refused, with a fix."""
     with pytest.raises(ws.InputError, match=message):
         slabs_by_count(positions, ranks)
+
+
+def test_warp_sph_run_under_mpiexec_writes_the_single_rank_run(tmp_path: Path) -> None:
+    """``mpiexec -n 2 warp-sph run`` of the plate job to half its leg, then ``warp-sph run --resume`` on one rank
+    to the end, against one rank throughout: the checkpoint's state and the last frame to the bit, the history to
+    round-off (sums over the particles in another order: measured 2.6e-13 of a column's largest value, in the
+    ledger's residual; the forces 1e-15)."""
+    pytest.importorskip("mpi4py", reason="the mpi extra (pip install 'warp-sph[mpi]')")
+    mpiexec = _mpiexec()
+    if mpiexec is None:
+        pytest.skip("no mpiexec: pip install 'warp-sph[mpi]'")
+    job = str(HERE.parent / "scenes" / "plate_forging.toml")
+    common = [sys.executable, "-m", "warp_sph.cli", "run", job, "--dx", "6.4e-3", "--time-scale", "100",
+              "--set", "output.laps=false", "--quiet"]  # fmt: skip
+    one, two = tmp_path / "one_rank", tmp_path / "two_ranks"
+    for cmd in (
+        [*common, "--end-time", "2e-4", "--out", str(one)],
+        [mpiexec, "-n", "2", *common, "--end-time", "1e-4", "--out", str(two)],
+        [*common, "--end-time", "2e-4", "--resume", str(two)],
+    ):
+        try:
+            proc = subprocess.run(cmd, capture_output=True, text=True, timeout=60)
+        except subprocess.TimeoutExpired as e:
+            raise AssertionError(f"TIMEOUT {cmd}\n{e.stdout}\n{e.stderr}")
+        assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-4000:]
+    summary = json.loads((two / "summary.json").read_text())
+    assert summary["status"] == "completed" and summary["particles"] == 605
+    with np.load(one / "checkpoint.npz") as a, np.load(two / "checkpoint.npz") as b:
+        assert sorted(a.files) == sorted(b.files)
+        for k in a.files:
+            if k != "meta":
+                assert np.array_equal(a[k], b[k]), f"checkpoint array '{k}' differs"
+    from warp_sph.io import read_history
+
+    ha, hb = read_history(one / "history.csv"), read_history(two / "history.csv")
+    assert np.array_equal(ha["step"], hb["step"])
+    for k in ha:
+        scale = max(float(np.abs(ha[k]).max()), 1e-300)
+        assert np.abs(ha[k] - hb[k]).max() <= 1e-12 * scale, f"history column '{k}'"

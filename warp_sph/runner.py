@@ -7,8 +7,10 @@ import hashlib
 import json
 import math
 import platform
+import signal
 import sys
 import time
+import traceback
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -169,23 +171,31 @@ def run_scene(
         raise InputError(f"--frame-every {frame_every} s must be positive.")
     if checkpoint_every is not None and checkpoint_every < 1:
         raise InputError(f"--checkpoint-steps {checkpoint_every} must be >= 1 step.")
+    # a run decomposed over several ranks (warp_sph.parallel.run.ParallelRun): every rank steps and gathers alike,
+    # rank 0 alone writes; one rank: the same calls, no messages
+    root = getattr(sim, "is_root", True)
+    agree = getattr(sim, "any", lambda flag: flag)  # the ranks' flags combined, so that each takes the same branch
+    quiet = quiet or not root
     if not resume:
-        check_fresh_output(out, overwrite)
-        if overwrite:
-            remove_earlier_run(out)
+        if root:
+            check_fresh_output(out, overwrite)
+            if overwrite:
+                remove_earlier_run(out)
     elif not (Path(out) / "checkpoint.npz").is_file():
         raise InputError(f"resume: no checkpoint.npz in '{out}': give the output folder of an earlier run.")
-    out = prepare_output_dir(out)
+    out = prepare_output_dir(out) if root else Path(out)
     sim.run_options = options
     ckpt = out / "checkpoint.npz"
     if resume:
         sim.restore(ckpt)
-    hist = HistoryWriter(out / "history.csv", columns, sim.step_count if resume else None, history_every)
+    hist = (HistoryWriter(out / "history.csv", columns, sim.step_count if resume else None, history_every) if root
+            else _NoOutput())  # fmt: skip
     if frame_every is not None:
         frames = max(1, int(math.ceil(end_time / frame_every - 1e-9)))
-    fw = FrameWriter(out, resume_time=sim.t if resume else None) if frames > 0 else None
+    frame_writer = FrameWriter if root else _NoFrames
+    fw = frame_writer(out, resume_time=sim.t if resume else None) if frames > 0 else None
     die_writers = (
-        {d.name: FrameWriter(out, f"die_{d.name}", resume_time=sim.t if resume else None) for d in sim.scene.dies}
+        {d.name: frame_writer(out, f"die_{d.name}", resume_time=sim.t if resume else None) for d in sim.scene.dies}
         if frames > 0
         else {}
     )
@@ -205,10 +215,12 @@ def run_scene(
     else:
         frame_times = [end_time * k / frames for k in range(frames + 1)] if frames > 0 else []
     next_frame = len(fw.entries) if fw is not None else 0
+    if hasattr(sim, "bcast"):
+        next_frame = sim.bcast(next_frame)  # the frames rank 0 has written (a resumed run)
     last_ckpt = time.perf_counter()
     progress = Progress(sim.n, end_time, quiet, sim.step_count, sim.t)
     rows: list[dict[str, float]] = []
-    if resume and hist.kept:
+    if resume and (hist.kept if root else True):
         from warp_sph.io import read_history
 
         old = read_history(out / "history.csv")
@@ -251,13 +263,14 @@ def run_scene(
     handlers = _catch_stop_signals()
     try:
         while sim.t < end_time * (1 - 1e-12):
-            if _STOP.signum is not None:  # asked to stop (Ctrl-C, SIGTERM): a checkpoint of this whole step, then out
+            if agree(_STOP.signum is not None):  # asked to stop (Ctrl-C, SIGTERM): a checkpoint of this whole step
                 sim.check_health()
                 stamp()
                 sim.checkpoint(ckpt)
                 status = "interrupted"
                 message = (
-                    f"stopped by {_signal_name(_STOP.signum)} at step {sim.step_count} (t = {sim.t:.6e} s); "
+                    f"stopped by {_signal_name(_STOP.signum or signal.SIGTERM)} at step {sim.step_count} "
+                    f"(t = {sim.t:.6e} s); "
                     f"checkpoint written, continue with --resume"
                 )
                 break
@@ -277,7 +290,7 @@ def run_scene(
                 stamp()
                 good = sim.snapshot()
             due = checkpoint_every is not None and sim.step_count % checkpoint_every == 0
-            if due or time.perf_counter() - last_ckpt > 60.0 * checkpoint_minutes:
+            if due or agree(time.perf_counter() - last_ckpt > 60.0 * checkpoint_minutes):
                 sim.check_health()  # never checkpoint a bad state
                 stamp()
                 sim.checkpoint(ckpt)
@@ -334,15 +347,38 @@ def run_scene(
         except ImportError:  # pragma: no cover
             pass
         info.update(summary or {})
-        write_json(out / "summary.json", info)
+        if root:
+            write_json(out / "summary.json", info)
     result = {c: np.array([r[c] for r in rows]) for c in columns}
     x = next((c for c in ("stroke", "end_displacement") if c in result), "time")
-    plot_energies(result, out / "energies.png", x)
+    if root:
+        plot_energies(result, out / "energies.png", x)
     if status == "interrupted":
         raise Terminated(message)
     if status != "completed":
         raise SimulationError(message)
     return result
+
+
+class _NoOutput:
+    """What a rank other than rank 0 of a decomposed run writes: nothing (rank 0 writes the run's files)."""
+
+    kept = 0
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        self.entries: list = []
+
+    def write(self, *args: Any, **kwargs: Any) -> None:
+        pass
+
+    def write_surface(self, *args: Any, **kwargs: Any) -> None:
+        pass
+
+    def close(self) -> None:
+        pass
+
+
+_NoFrames = _NoOutput
 
 
 ENERGY_COLUMNS = [
@@ -495,8 +531,6 @@ _STOP = _StopRequest()
 
 
 def _signal_name(signum: int) -> str:
-    import signal
-
     if signum == signal.SIGINT:
         return "Ctrl-C (SIGINT)"
     try:
@@ -506,8 +540,6 @@ def _signal_name(signum: int) -> str:
 
 
 def _terminate(signum: int, frame: object) -> None:
-    import signal
-
     if _STOP.armed:
         if _STOP.signum is not None and signum == signal.SIGINT:  # Ctrl-C twice: stop now
             raise KeyboardInterrupt
@@ -524,7 +556,6 @@ def _terminate(signum: int, frame: object) -> None:
 def _catch_stop_signals() -> dict[int, Any]:
     """Route SIGINT and SIGTERM to :func:`_terminate` (main thread only: elsewhere signals cannot be caught);
     returns the previous handlers."""
-    import signal
     import threading
 
     if threading.current_thread() is not threading.main_thread():
@@ -536,8 +567,6 @@ def _catch_stop_signals() -> dict[int, Any]:
 
 
 def _restore_signals(previous: dict[int, Any]) -> None:
-    import signal
-
     for sig, handler in previous.items():
         signal.signal(sig, handler if handler is not None else signal.SIG_DFL)
 
@@ -550,8 +579,32 @@ def scene_main(main: Callable[[list[str] | None], int], argv: list[str] | None =
     "interrupted") are written, so ``--resume`` loses nothing; before the step loop (setup, kernel
     compilation) they stop at once, and so does a second Ctrl-C. Exit code 130.
     """
-    import signal
+    code = 1
+    try:
+        code = _scene_main(main, argv)
+        return code
+    except BaseException:  # an error: its traceback before a decomposed run's ranks are stopped
+        if "mpi4py" in sys.modules:
+            traceback.print_exc()
+        raise
+    finally:
+        if code:
+            _stop_other_ranks(code)
 
+
+def _stop_other_ranks(code: int) -> None:
+    """Under mpiexec, a rank that stops (refused input, an instability, an error) stops the others with its exit
+    code, rather than leave them waiting for it in the next exchange."""
+    from warp_sph.parallel.run import launched_ranks
+
+    if launched_ranks() > 1 and "mpi4py" in sys.modules:
+        from mpi4py import MPI
+
+        sys.stderr.flush()
+        MPI.COMM_WORLD.Abort(code)
+
+
+def _scene_main(main: Callable[[list[str] | None], int], argv: list[str] | None) -> int:
     previous = signal.signal(signal.SIGTERM, _terminate)
     try:
         return main(argv)

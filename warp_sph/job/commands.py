@@ -121,9 +121,13 @@ def run(
     from warp_sph.io import check_output_dir
 
     out = Path(out)
+    from warp_sph.parallel.run import launched_ranks
+
     if job.operations:  # a sequence: one run per operation, the workpiece carried (warp_sph.job.operations)
         from warp_sph.job.operations import run_operations
 
+        if launched_ranks() > 1:
+            raise InputError("a job of [[operations]] runs on one rank for now: start it without mpiexec.")
         if end_time is not None or built is not None or options is not None:
             raise InputError("a job with [[operations]] runs each to its own end: give each operation's end_time.")
         kw = {"extra": extra, "extra_columns": extra_columns, "summary": summary, "on_record": on_record,
@@ -144,8 +148,14 @@ def run(
     row = b.row if extra is None else (lambda s: {**b.row(s), **extra(s)})
     o = job.output
     info = {"job": job.name, "time_scale": job.solver.time_scale, **(summary or {})}
+    sim = b.sim
+    if launched_ranks() > 1:  # under mpiexec: the run split over the ranks (docs/METHOD.md §13)
+        from warp_sph.parallel.run import decomposed_run
+
+        sim = decomposed_run(b.sim)
+        info["ranks"] = launched_ranks()
     hist = runner.run_scene(
-        b.sim,
+        sim,
         out,
         b.end_time,
         row,
@@ -346,6 +356,10 @@ def run_main(argv: list[str] | None = None) -> int:
         out, resume = output_folder(args, job)
         b, hist = run(job, out, end_time=args.end_time, resume=resume, overwrite=args.overwrite, quiet=args.quiet)
         last = {k: float(v[-1]) for k, v in hist.items()}
+        from warp_sph.parallel.run import launched_rank
+
+        if launched_rank() != 0:  # a decomposed run: rank 0 reports it
+            return 0
         print(
             f"{job.name}: t = {last['time_s']:.4e} s after {int(last['step'])} steps; "
             + ", ".join(

@@ -13,6 +13,7 @@ they agree with the single-rank run to round-off.
 from __future__ import annotations
 
 import dataclasses
+import json
 from pathlib import Path
 from typing import Any
 
@@ -108,7 +109,7 @@ class DecomposedSimulation:
         state = {"ids": share, "positions": kpos[share], "arrays": None}
         # each prescribed set as a mask over the body (a rank keeps the sets it holds particles of)
         self.prescribed_masks = {pv.name: pv.mask(self.body.positions) for pv in scene.prescribed}
-        self._decompose(state, previous=None)
+        self._decompose(state, None)
 
     # ------------------------------------------------------------------ decomposition
     @property
@@ -122,10 +123,11 @@ class DecomposedSimulation:
         order = np.argsort(np.concatenate([p[0] for p in parts]))
         return slabs_by_count(np.concatenate([p[1] for p in parts])[order], self.comm.size)
 
-    def _decompose(self, state: dict[str, Any], previous: Simulation | None) -> None:
+    def _decompose(self, state: dict[str, Any], where: dict[str, Any] | None) -> None:
         """Owners and halos from the owned particles' positions in ``state`` (their ids, their kernel coordinates:
         the reference positions the neighbour lists are built on, and, after the first, their committed arrays), the
-        particles sent to the ranks that own or need them, and this rank's Simulation built on its rows."""
+        particles sent to the ranks that own or need them, and this rank's Simulation built on its rows; ``where``:
+        where the run stands (time, steps, dies; None at the start)."""
         comm = self.comm
         ids, x = state["ids"], state["positions"]
         self.slabs = self._slabs(ids, x)
@@ -158,11 +160,13 @@ class DecomposedSimulation:
                 sim.heat.load({k[5:]: v for k, v in rows.items() if k.startswith("heat_")})
             for k, f in enumerate(sim.dies.rows()):
                 f.assign(rows[f"die_force_{k}"])
-            sim.t, sim.step_count, sim.wall_s = previous.t, previous.step_count, previous.wall_s
-            sim.dies.points = [p.copy() for p in previous.dies.points]
-            sim.dies.start_points = [p.copy() for p in previous.dies.start_points]
-            sim.info = previous.info
-            sim.reference_fresh = previous.reference_fresh
+        if where is not None:
+            sim.t, sim.step_count, sim.wall_s = where["t"], where["step_count"], where["wall_s"]
+            sim.run_options = where["run_options"]
+            sim.dies.points = [np.array(p, dtype=float) for p in where["die_points"]]
+            if "info" in where:
+                sim.info = where["info"]
+            sim.reference_fresh = where["reference_fresh"]
         sim.kinetic0 = self.kinetic0
         owned = (self.owner == comm.rank).astype(np.float64)
         with wp.ScopedDevice(sim.device):
@@ -174,7 +178,7 @@ class DecomposedSimulation:
             sim.time_step.thermal = sim.heat.time_step = comm.min(sim.heat.time_step)
             sim.heat.owned = owned > 0
             sim.heat.combine = lambda how, value: getattr(comm, how)(value)
-        if arrays is not None and not sim.reference_fresh:  # a kept reference (reference_interval != 1): its lists
+        if where is not None and not sim.reference_fresh:  # a kept reference (reference_interval != 1): its lists
             sim.update_neighbours()
         self.sim = sim
         self.owned_rows = np.flatnonzero(owned > 0)
@@ -214,7 +218,45 @@ class DecomposedSimulation:
         if self.sim.heat is not None:
             arrays.update({f"heat_{k}": v[self.owned_rows] for k, v in self.sim.heat.committed().items()})
         state = {"ids": self.ids[self.owned_rows], "positions": x, "arrays": arrays}
-        self._decompose(state, previous=self.sim)
+        old = self.sim
+        where = {"t": old.t, "step_count": old.step_count, "wall_s": old.wall_s, "run_options": old.run_options,
+                 "die_points": old.dies.points, "info": old.info, "reference_fresh": old.reference_fresh}  # fmt: skip
+        self._decompose(state, where)
+
+    def restore(self, path: str | Path) -> None:
+        """Continue from a checkpoint of the same scene, written on any number of ranks (one included)."""
+        path = Path(path)
+        if not path.is_file():
+            raise InputError(f"no checkpoint at '{path}': resume from the --out folder of an earlier run.")
+        share = np.arange(self.comm.rank, self.body.count, self.comm.size)
+        with np.load(path) as data:
+            meta = json.loads(str(data["meta"]))
+            if meta["scene"] != self.scene.name or meta["particles"] != self.body.count:
+                raise InputError(
+                    f"checkpoint '{path}' is of scene '{meta['scene']}' with {meta['particles']} particles, not "
+                    f"'{self.scene.name}' with {self.body.count}: resume with the same scene and --dx."
+                )
+            if "row_order" in data.files:
+                raise InputError(f"checkpoint '{path}' has re-sorted rows: resume it on one rank.")
+            arrays = {}
+            for k in data.files:
+                if k.startswith("state_"):
+                    arrays[k[6:]] = data[k][share]
+                elif k.startswith(("die_force_", "heat_")):
+                    arrays[k] = data[k][share]
+        kernel = self.body.kernel_positions[share] if self.body.kernel_positions is not None else arrays["X"]
+        where = {"t": float(meta["t"]), "step_count": int(meta["step_count"]), "wall_s": float(meta.get("wall_s", 0)),
+                 "run_options": meta.get("run_options"), "die_points": meta["die_points"],
+                 "reference_fresh": True}  # fmt: skip
+        self._decompose({"ids": share, "positions": kernel, "arrays": arrays}, where)
+        sim = self.sim
+        for name, press in sim.presses.items():
+            press.set_state(meta["presses"][name])
+        if int(meta["capacity"]) > sim.capacity:
+            sim.neighbour_search.allocate(int(meta["capacity"]))
+        sim.update_neighbours()  # as a single-rank restore does: the lists and L of the restored reference
+        sim.reference_fresh = bool(meta.get("reference_fresh", True))
+        self.kinetic0 = sim.kinetic0 = float(meta.get("kinetic0", self.kinetic0))
 
     # ------------------------------------------------------------------ stepping
     def step(self) -> None:
