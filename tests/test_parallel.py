@@ -24,6 +24,14 @@ def _mpiexec() -> str | None:
     return str(beside) if beside.exists() else shutil.which("mpiexec")
 
 
+def _run(cmd: list[str]) -> subprocess.CompletedProcess:
+    """``cmd`` with its output captured; a run that hangs fails with what it printed so far."""
+    try:
+        return subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    except subprocess.TimeoutExpired as err:
+        raise AssertionError(f"{' '.join(cmd)} did not finish in 300 s:\n{err.stdout}\n{err.stderr}") from err
+
+
 def _run_case(case: str, tmp_path: Path) -> dict:
     pytest.importorskip("mpi4py", reason="the mpi extra (pip install 'warp-sph[mpi]')")
     mpiexec = _mpiexec()
@@ -31,7 +39,7 @@ def _run_case(case: str, tmp_path: Path) -> dict:
         pytest.skip("no mpiexec: pip install 'warp-sph[mpi]'")
     out = tmp_path / f"{case}.json"
     cmd = [mpiexec, "-n", "2", sys.executable, str(HERE / "parallel_cases.py"), case, str(out)]
-    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    proc = _run(cmd)
     assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-4000:]
     return json.loads(out.read_text())
 
@@ -163,10 +171,7 @@ def test_warp_sph_run_under_mpiexec_writes_the_single_rank_run(tmp_path: Path) -
         [mpiexec, "-n", "2", *common, "--end-time", "1e-4", "--out", str(two)],
         [*common, "--end-time", "2e-4", "--resume", str(two)],
     ):
-        try:
-            proc = subprocess.run(cmd, capture_output=True, text=True, timeout=60)
-        except subprocess.TimeoutExpired as e:
-            raise AssertionError(f"TIMEOUT {cmd}\n{e.stdout}\n{e.stderr}")
+        proc = _run(cmd)
         assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-4000:]
     summary = json.loads((two / "summary.json").read_text())
     assert summary["status"] == "completed" and summary["particles"] == 605
