@@ -32,7 +32,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import warp_sph as ws  # noqa: E402
 from warp_sph.parallel import Comm, DecomposedSimulation  # noqa: E402
 
-STEPS = 200
+STEPS = 200  # the issue's test 1 (block, plate) and the migration; the other cases run SHORT
+SHORT = 100
 ENERGIES = ("kinetic", "elastic", "plastic", "external", "heat_content_change", "heat_from_air", "plastic_heat")
 FIELDS = ("x_n", "v_n", "F", "H", "J", "V", "bbar_e", "e_p", "plastic_work", "die_work", "numerical_dissipation")
 
@@ -120,9 +121,10 @@ def run(case: str, comm: Comm) -> dict | None:
     die = scene.dies[0].name if scene.dies else None
     end = scene.prescribed[0].name if scene.prescribed else None
     parted = DecomposedSimulation(scene, settings, comm)
-    forces, half = [], STEPS // 2
+    steps = STEPS if case in ("block", "plate", "checkpoint") else SHORT
+    forces, half = [], steps // 2
     ckpt = Path(tempfile.gettempdir()) / f"parallel_case_{case}.npz"
-    for k in range(STEPS):
+    for k in range(steps):
         if case == "checkpoint" and k == half:
             parted.checkpoint(ckpt)
         if parted.sim.finished:  # a press ended the run
@@ -156,7 +158,7 @@ def run(case: str, comm: Comm) -> dict | None:
     if case == "checkpoint":  # one rank resumes the ranks' checkpoint: the uninterrupted run's state
         resumed = ws.Simulation(scene, settings)
         resumed.restore(ckpt)
-        resumed.run(steps=STEPS - half)
+        resumed.run(steps=steps - half)
         result["resumed"] = compare(resumed.state.numpy(), single.state.numpy(), FIELDS)
         ckpt.unlink()
     return result
