@@ -29,6 +29,7 @@ from warp_sph.scene import Scene
 from warp_sph.settings import SolverSettings
 from warp_sph.solver import checkpoint
 from warp_sph.solver.diagnostics import Reductions
+from warp_sph.solver.neighbours import grid_dimension
 from warp_sph.solver.simulation import Simulation
 
 
@@ -95,8 +96,7 @@ class DecomposedSimulation:
             raise InputError(f"margin = {self.margin} m must be positive (default: dx).")
         # one hash grid for every rank (its size sets the order in which a query meets the particles)
         kpos = self.body.kernel_positions if self.body.kernel_positions is not None else self.body.positions
-        extent = kpos.max(axis=0) - kpos.min(axis=0)
-        dim = settings.grid_dim or int(np.clip(np.ceil(extent.max() / self.support) + 4, 8, 128))
+        dim = grid_dimension(kpos, self.support, settings.grid_dim)
         self.settings = dataclasses.replace(settings, grid_dim=dim, device=self.comm.device(settings.device))
         mat = scene.material
         rho0 = mat.rho0 * settings.mass_scaling

@@ -4,6 +4,7 @@ for a halo row (its own neighbours lie partly outside the rank)."""
 
 from __future__ import annotations
 
+import time
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -41,14 +42,16 @@ class HaloExchange:
         # one index array a peer, on the device: the messages are packed and unpacked there
         self.send_rows = [wp.array(rows.astype(np.int32), dtype=wp.int32, device=device) for rows in send]
         self.recv_rows = [wp.array(rows.astype(np.int32), dtype=wp.int32, device=device) for rows in recv]
-        self.bytes_sent = 0  # over the run [B]
+        self.bytes_sent = 0  # since this rank's last decomposition [B]
         self.exchanges = 0
+        self.seconds = 0.0  # wall time in the exchanges (packing, messages, unpacking) [s]
 
     def exchange(self, names: tuple[str, ...], source: Any = None) -> None:
         """Copy the fields ``names`` of :class:`~warp_sph.kernels.particles.Particles` (or of the struct ``source``,
         e.g. the temperature field's) from each owner into the halo rows of every rank: per peer, the rows it needs
         gathered on the device into one buffer a field, one message, and the buffers it sends scattered into the
         halo rows."""
+        start = time.perf_counter()
         fields = [getattr(self.particles if source is None else source, n) for n in names]
         out = []
         for rows in self.send_rows:
@@ -66,3 +69,4 @@ class HaloExchange:
             if rows.shape[0]:
                 for f, values in zip(fields, part, strict=True):
                     reduce.eval_scatter_rows(wp.array(values, dtype=f.dtype, device=f.device), rows, f)
+        self.seconds += time.perf_counter() - start

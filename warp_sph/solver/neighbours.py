@@ -44,6 +44,13 @@ def new_list(n: int, capacity: int) -> NeighbourList:
     return nl
 
 
+def grid_dimension(kernel_positions: np.ndarray, support: float, given: int = 0) -> int:
+    """Cells of the hash grid per axis for a body of ``kernel_positions`` [m] and the kernel ``support`` [m] (the
+    grid's table size; with the cell size, it sets the order in which a query meets the particles), or ``given``."""
+    extent = kernel_positions.max(axis=0) - kernel_positions.min(axis=0)
+    return given or int(np.clip(np.ceil(extent.max() / support) + 4, 8, 128))
+
+
 class NeighbourSearch:
     """The neighbour lists of the reference configuration (on the current device).
 
@@ -64,8 +71,7 @@ class NeighbourSearch:
         self.capacity = settings.neighbour_capacity or lattice_capacity(support, dx)
         self.generation = 0  # counts the reallocations of the lists (a captured step refers to one generation)
         self.lists = new_list(n, self.capacity)
-        extent = kernel_positions.max(axis=0) - kernel_positions.min(axis=0)
-        dim = settings.grid_dim or int(np.clip(np.ceil(extent.max() / support) + 4, 8, 128))
+        dim = grid_dimension(kernel_positions, support, settings.grid_dim)
         self.grid = wp.HashGrid(dim, dim, dim, dtype=wp.float64)
         self.max_count = wp.zeros(1, dtype=wp.int32)
         # Verlet skin: candidate lists of radius support + skin, built at the first update
