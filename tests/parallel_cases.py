@@ -11,7 +11,7 @@ Cases (:data:`SCENES`): ``block`` (a plastic copper block flying along its long 
 ranks, so its particles move to the other rank with their state), ``block_windows`` (the same with the reference
 kept over 5 steps), ``hot_block`` (the same hot, cooling in air), ``plate`` (the plate forging at a coarse spacing:
 ghost dies, symmetry planes), ``necking`` (the necking bar: a prescribed velocity, its reaction compared as the die
-force), ``checkpoint`` (the block written to a checkpoint by the ranks half way, which one rank then resumes from),
+force), ``checkpoint`` (the hot block written to a checkpoint by the ranks half way, which one rank resumes from),
 ``press`` (a cube on a hydraulic press that stalls), ``block_skin`` (the block
 with a Verlet skin), ``refused`` (re-sorted rows: refused on every rank before any work).
 """
@@ -96,7 +96,7 @@ SCENES = {
     "necking": lambda: job_scene("necking_bar", ["--dx", "2.1e-3", "--time-scale", "20", "--reference-interval", "1"]),
     # the cube on a hydraulic press that stalls (the die's motion from the load summed over the ranks)
     "press": press_scene,
-    "checkpoint": block_scene,
+    "checkpoint": hot_block_scene,
 }
 
 
@@ -160,6 +160,7 @@ def run(case: str, comm: Comm) -> dict | None:
         resumed.restore(ckpt)
         resumed.run(steps=steps - half)
         result["resumed"] = compare(resumed.state.numpy(), single.state.numpy(), FIELDS)
+        result["resumed"].update(compare(resumed.heat.committed(), single.heat.committed(), ("T_n", "heat_from_air")))
         ckpt.unlink()
     return result
 

@@ -113,8 +113,8 @@ def test_press_driven_by_the_load_of_both_ranks(tmp_path: Path) -> None:
 
 
 def test_checkpoint_of_two_ranks_resumes_on_one(tmp_path: Path) -> None:
-    """Issue test 3: a checkpoint written by the two ranks half way, resumed on one rank, reaches the uninterrupted
-    run's state to the bit."""
+    """Issue test 3: a checkpoint of the hot flying block written by the two ranks half way, resumed on one rank,
+    reaches the uninterrupted run's state and temperatures to the bit."""
     r = _run_case("checkpoint", tmp_path)
     _assert_same_run(r)
     for name, (bitwise, rel) in r["resumed"].items():

@@ -321,7 +321,7 @@ class DecomposedSimulation:
         """The whole run's snapshot, as :meth:`Simulation.snapshot` writes it for one rank (the body's order), so
         that a run on any number of ranks, one included, continues from it."""
         local = checkpoint.snapshot(self.sim)
-        rows = {k: v for k, v in local["arrays"].items() if k.startswith(("state_", "die_force_"))}
+        rows = {k: v for k, v in local["arrays"].items() if k.startswith(("state_", "die_force_", "heat_"))}
         arrays = self.gather(rows)
         meta = dict(local["meta"])
         meta["particles"] = self.body.count
