@@ -42,9 +42,18 @@ class HaloExchange:
         # one index array a peer, on the device: the messages are packed and unpacked there
         self.send_rows = [wp.array(rows.astype(np.int32), dtype=wp.int32, device=device) for rows in send]
         self.recv_rows = [wp.array(rows.astype(np.int32), dtype=wp.int32, device=device) for rows in recv]
+        # every halo row, for the neighbour passes to skip (their results come from the owners)
+        self.halo_rows = wp.array(halo.astype(np.int32), dtype=wp.int32, device=device)
+        self.no_neighbours = wp.zeros(len(halo), dtype=wp.int32, device=device)
         self.bytes_sent = 0  # since this rank's last decomposition [B]
         self.exchanges = 0
         self.seconds = 0.0  # wall time in the exchanges (packing, messages, unpacking) [s]
+
+    def skip_halo_rows(self, counts: wp.array) -> None:
+        """Zero the neighbour counts (``counts``, one a row) of the halo rows after a build: the gradient, flux
+        and conduction passes then do no work for rows whose results the exchanges overwrite."""
+        if self.halo_rows.shape[0]:
+            reduce.eval_scatter_rows(self.no_neighbours, self.halo_rows, counts)
 
     def exchange(self, names: tuple[str, ...], source: Any = None) -> None:
         """Copy the fields ``names`` of :class:`~warp_sph.kernels.particles.Particles` (or of the struct ``source``,

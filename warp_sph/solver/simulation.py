@@ -301,6 +301,7 @@ class Simulation:
             self.integrator.halo.exchange(("L",))
             if self.heat is not None:
                 self.integrator.halo.exchange(("conduction_scale",), self.heat.fields)
+            self.integrator.halo.skip_halo_rows(self.neighbour_search.lists.count)
         self._finish_time_step(max_count, regrowths)
 
     def _current_time_step(self) -> None:
