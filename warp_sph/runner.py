@@ -584,7 +584,9 @@ def scene_main(main: Callable[[list[str] | None], int], argv: list[str] | None =
         code = _scene_main(main, argv)
         return code
     except BaseException:  # an error: its traceback before a decomposed run's ranks are stopped
-        if "mpi4py" in sys.modules:
+        from warp_sph.parallel.run import launched_ranks
+
+        if launched_ranks() > 1:
             traceback.print_exc()
         raise
     finally:
@@ -597,7 +599,7 @@ def _stop_other_ranks(code: int) -> None:
     code, rather than leave them waiting for it in the next exchange."""
     from warp_sph.parallel.run import launched_ranks
 
-    if launched_ranks() > 1 and "mpi4py" in sys.modules:
+    if launched_ranks() > 1:  # (importing mpi4py joins the ranks' MPI world, if this rank had not yet)
         from mpi4py import MPI
 
         sys.stderr.flush()

@@ -121,7 +121,7 @@ def run(
     from warp_sph.io import check_output_dir
 
     out = Path(out)
-    from warp_sph.parallel.run import launched_ranks
+    from warp_sph.parallel.run import launched_rank, launched_ranks
 
     if job.operations:  # a sequence: one run per operation, the workpiece carried (warp_sph.job.operations)
         from warp_sph.job.operations import run_operations
@@ -140,9 +140,10 @@ def run(
             raise InputError(f"--resume: no checkpoint.npz in '{out}': give the output folder of an earlier run.")
         added = {f"solver.{f.name}": f.default for f in dataclasses.fields(Solver)}  # keys newer than a checkpoint
         runner.check_resume_options(argparse.Namespace(**opts), ckpt, added)
-    else:
+    elif launched_rank() == 0:  # under mpiexec rank 0 alone looks at (and writes) the output folder
         runner.check_fresh_output(out, overwrite)
-    check_output_dir(out)
+    if launched_rank() == 0:
+        check_output_dir(out)
     b = built if built is not None else build(job, end_time)
     columns = b.columns + list(extra_columns or [])
     row = b.row if extra is None else (lambda s: {**b.row(s), **extra(s)})
