@@ -21,7 +21,7 @@ import numpy as np
 import warp as wp
 
 from warp_sph.errors import InputError, SimulationError
-from warp_sph.kernels import reduce
+from warp_sph.kernels import neighbours, reduce
 from warp_sph.parallel.comm import Comm
 from warp_sph.parallel.decomposition import Slabs, slabs_by_count
 from warp_sph.parallel.halo import HaloExchange
@@ -182,7 +182,10 @@ class DecomposedSimulation:
             sim.update_neighbours()
         self.sim = sim
         self.owned_rows = np.flatnonzero(owned > 0)
-        self.k_at_decomposition = sim.particles.K.numpy()[self.owned_rows].copy()
+        with wp.ScopedDevice(sim.device):  # where the rows were, for the margin's check after each step (on the device)
+            self.k_at_decomposition = wp.clone(sim.particles.K)
+            self._minus_moved = wp.zeros(sim.n, dtype=wp.float64)
+            self._partial_moved = wp.zeros(sim.reductions.n_chunks, dtype=wp.float64)
         self.decompositions += 1
 
     def _local_prescribed(self) -> list:
@@ -200,17 +203,25 @@ class DecomposedSimulation:
             local.append(dataclasses.replace(pv, selection=here, velocity=velocity))
         return local
 
+    def _largest_move(self) -> float:
+        """max_a |K_a - K_a at the decomposition| [m] over this rank's rows (owned and halo: every rank's largest
+        over its rows gives the largest over the body), a chunked minimum of the negated distances on the device."""
+        sim = self.sim
+        with wp.ScopedDevice(sim.device):
+            neighbours.eval_displacement_since_build(sim.particles.K, self.k_at_decomposition, self._minus_moved)
+            reduce.eval_chunk_min(self._minus_moved, sim.reductions.chunk, self._partial_moved)
+        return -float(np.min(self._partial_moved.numpy()))
+
     def _redecompose_if_needed(self) -> None:
         """A new decomposition once some particle has moved more than half the margin since the last; with a
         Verlet skin, exactly where the single-rank run would rebuild its candidates (the skin is the margin)."""
-        x = self.sim.particles.K.numpy()[self.owned_rows]
+        sim = self.sim
         if self.skin > 0:
-            if not self.comm.any(self.sim.neighbour_search.candidates_due(self.sim.particles.K)):
+            if not self.comm.any(sim.neighbour_search.candidates_due(sim.particles.K)):
                 return
-        else:
-            moved = float(np.max(np.linalg.norm(x - self.k_at_decomposition, axis=1), initial=0.0))
-            if self.comm.max(moved) <= 0.5 * self.margin:
-                return
+        elif self.comm.max(self._largest_move()) <= 0.5 * self.margin:
+            return
+        x = sim.particles.K.numpy()[self.owned_rows]
         committed = self.sim.state.committed()
         arrays = {k: v[self.owned_rows] for k, v in committed.items()}
         for k, f in enumerate(self.sim.dies.rows()):
