@@ -34,7 +34,39 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "scenes"))
 
 
-def bench_scene(module: str, scene_args: list[str], warmup: int, steps: int, host_profile: bool) -> dict:
+def kernel_times(sim, steps: int) -> dict[str, float]:
+    """GPU time of each kernel and copy over ``steps`` plain steps (launched one by one, so every launch is timed
+    by CUDA events), in ms a step, largest first, with their total."""
+    graph = sim.settings.graph
+    sim.settings.graph = False
+    wp.timing_begin(cuda_filter=wp.TIMING_KERNEL | wp.TIMING_MEMCPY | wp.TIMING_MEMSET)
+    sim.run(steps=steps)
+    results = wp.timing_end()
+    sim.settings.graph = graph
+    per: dict[str, float] = {}
+    for r in results:
+        per[r.name] = per.get(r.name, 0.0) + r.elapsed / steps
+    out = {k: round(v, 4) for k, v in sorted(per.items(), key=lambda kv: -kv[1])}
+    return {"total": round(sum(per.values()), 4), **out}
+
+
+def graph_replay_ms(sim, steps: int) -> float | None:
+    """Wall time of replaying the captured stages and commit ``steps`` times back to back [ms a replay]: the GPU
+    time of a step's stages without the host's part of the step (None: the step is not captured)."""
+    graph = sim.integrator.graph
+    if graph is None:
+        return None
+    wp.synchronize_device(sim.device)
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        wp.capture_launch(graph)
+    wp.synchronize_device(sim.device)
+    return round(1e3 * (time.perf_counter() - t0) / steps, 4)
+
+
+def bench_scene(
+    module: str, scene_args: list[str], warmup: int, steps: int, host_profile: bool, kernels: bool = False
+) -> dict:
     """Build ``scenes/<module>.py`` with ``scene_args`` and time its steps; returns the measurements."""
     scene = importlib.import_module(module)
     args = scene.parser().parse_args(scene_args)
@@ -81,6 +113,8 @@ def bench_scene(module: str, scene_args: list[str], warmup: int, steps: int, hos
         "phases_ms_per_step": phases,
         **extra,
     }
+    if kernels and wp.get_device(dev).is_cuda:
+        out["kernel_ms_per_step"] = kernel_times(sim, steps)
     if host_profile:
         prof = cProfile.Profile()
         prof.enable()
@@ -90,6 +124,8 @@ def bench_scene(module: str, scene_args: list[str], warmup: int, steps: int, hos
         buf = io.StringIO()
         pstats.Stats(prof, stream=buf).sort_stats("tottime").print_stats(25)
         out["host_profile_top25"] = buf.getvalue()
+    if kernels:  # last: replaying one step's stages again and again moves the state on without its time
+        out["graph_replay_ms"] = graph_replay_ms(sim, steps)
     return out
 
 
@@ -99,6 +135,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--warmup", type=int, default=10, help="untimed steps first (compilation, caches)")
     ap.add_argument("--steps", type=int, default=40, help="timed steps (and as many for each profile)")
     ap.add_argument("--cprofile", action="store_true", help="also profile the host side of the steps")
+    ap.add_argument(
+        "--kernel-times",
+        action="store_true",
+        help="also the GPU time of each kernel (CUDA events) and of the captured stages replayed",
+    )
     ap.add_argument("--json", type=Path, default=None, help="write the measurements to this JSON file")
     args, scene_args = ap.parse_known_args(argv)
     if args.warmup < 1 or args.steps < 1:
@@ -108,7 +149,7 @@ def main(argv: list[str] | None = None) -> int:
     wp.config.log_level = wp.LOG_WARNING  # no banner, no module-load lines
     if "--out" not in scene_args:
         scene_args += ["--out", "/tmp/bench_scene_out"]
-    r = bench_scene(args.scene, scene_args, args.warmup, args.steps, args.cprofile)
+    r = bench_scene(args.scene, scene_args, args.warmup, args.steps, args.cprofile, args.kernel_times)
     text = json.dumps(r, indent=1)
     print(text.replace("\\n", "\n"))
     if args.json:

@@ -10,6 +10,7 @@ With gw = grad w_b(X_a) and the pair vectors of P-22 kept implicit,
 with linear reconstruction U^L = U_a + 1/2 (grad U)_a (X_b - X_a), U^R = U_b - 1/2 (grad U)_b (X_b - X_a).
 """
 
+import functools
 from typing import Any
 
 import warp as wp
@@ -162,95 +163,99 @@ def add_flux_sums(s: FluxSums, t: FluxSums) -> FluxSums:
     return r
 
 
-@wp.kernel
-def flux_sum_lanes(
-    ps: Particles,
-    records: wp.array(dtype=Any),
-    graded: wp.int32,
-    nl: NeighbourList,
-    planes: MirrorPlanes,
-    h_smooth: wp.float64,
-    waves: WaveSpeeds,
-    stab: Stabilisation,
-    lanes: wp.int32,
-    partial: wp.array2d(dtype=FluxSums),
-):
-    """The flux pass on ``lanes`` threads per particle (launched on (N, lanes); one lane: one thread per particle):
-    lane i sums the pair terms of P-18..26 (central flux, D^p, D^j, the ghost dies' share) of the neighbours i,
-    i + lanes, ... of particle a in list order into partial[a, i]; :func:`conservation_rates` adds them.
+@functools.cache
+def flux_sum_lanes(momentum: bool, volume: bool, artificial: bool, ghosts: bool, graded: bool) -> wp.Kernel:
+    """The flux pass's kernel for the terms a run has, compiled when first asked for: D^p (``momentum``), D^j
+    (``volume``), the artificial stress, ghost dies (flat or mesh) and a graded lattice. One source, specialised:
+    a term a run does not have costs it no registers (on a GPU the registers bound the pass, docs/PERFORMANCE.md
+    §10), and a run with the term computes exactly what the general kernel did.
 
-    Both particles of a pair are read from the stage's ``records`` (:func:`pack_neighbour_records`), so that in
-    compact records both sides are rounded alike (equal velocities give a zero jump). The kernel gradient gw is
-    evaluated on the kernel coordinates K (X itself on a uniform lattice), the pair geometry (reconstruction,
-    normal) on X; W are the kernel volumes of a graded lattice (``graded`` = 1; on a uniform one W = V and
-    ``graded`` = 0)."""
-    a, lane = wp.tid()
-    ra = records[a]
-    xa = ra.X
-    ka = ps.K[a]
-    Va = wp.float64(ra.V)
-    Wa = ps.W[a]
-    La = wp.mat33d(ra.L)
-    PLa = wp.mat33d(ra.PL)
-    va = wp.vec3d(ra.v)
-    pa = wp.float64(ra.p)
-    Ga = wp.mat33d(ra.grad_v)
-    gpa = wp.vec3d(ra.grad_p)
-    rho_a = waves.rho0 / wp.float64(ra.J)
-    half_lin = wp.float64(0.5) * stab.linear
-    s = FluxSums()
-    for k in range(lane, nl.count[a], lanes):
-        e = nl.entries[a, k]
-        b = neighbour_index(e)
-        rb = records[b]
-        dX = image_point(e, a, rb.X, planes) - xa
-        Vb = wp.float64(rb.V)
-        dK = -dX  # the kernel on the kernel coordinates: on a uniform lattice they are X (no second load)
-        Wb = Wa
-        if graded != 0:
-            dK = ka - image_point(e, a, ps.K[b], planes)
-            Wb = ps.W[b]
-        gw = wendland_c2_grad(dK, h_smooth)
-        Lb = image_tensor(e, a, wp.mat33d(rb.L), planes)
-        pair = pair_sum(Va, Vb, Wa, Wb, PLa, image_tensor(e, a, wp.mat33d(rb.PL), planes), gw, graded)
-        s.central += pair
-        pair_art = wp.vec3d()
-        if stab.artificial != 0:  # Monaghan's repulsion of pairs closing in under tension
-            phi = wendland_c2(wp.length(dK), h_smooth) * stab.inv_w_dx
-            RLb = image_tensor(e, a, ps.RL[b], planes)
-            pair_art = wp.pow(phi, stab.exponent) * pair_sum(Va, Vb, Wa, Wb, ps.RL[a], RLb, gw, graded)
-            s.artificial += pair_art
-        pair_up = wp.vec3d()
-        if stab.momentum != 0 or stab.volume != 0:
-            gs_norm = wp.float64(0.0)  # |g_skew|
-            if graded == 0:
-                gs_norm = (Va * Vb) * wp.length((La + Lb) * gw)
-            else:
-                gs_norm = wp.length(pair_sum(Va, Vb, Wa, Wb, La, Lb, gw, graded))
-            rho_ave = wp.float64(0.5) * (rho_a + waves.rho0 / wp.float64(rb.J))
-            if stab.momentum != 0:
-                Gb = image_tensor(e, a, wp.mat33d(rb.grad_v), planes)
-                vb = image_velocity(e, a, wp.vec3d(rb.v), planes) - half_lin * (Gb * dX)
-                jump = vb - (va + half_lin * (Ga * dX))
-                pair_up = momentum_dissipation(gs_norm, rho_ave, wp.normalize(dX), jump, waves)
-                s.upwind += pair_up
-            if stab.volume != 0:
-                pb = wp.float64(rb.p) - half_lin * wp.dot(image_vector(e, a, wp.vec3d(rb.grad_p), planes), dX)
-                jump_p = pb - (pa + half_lin * wp.dot(gpa, dX))
-                s.volume += gs_norm / (wp.float64(2.0) * rho_ave * waves.cp) * jump_p
-        side = die_crossing(e, a, planes)
-        if side == 2:
-            s.ghost_hi += pair + pair_up + pair_art
-            s.ghost_power += wp.dot(pair, die_velocity(e, a, planes))
-        elif side == 1:
-            s.ghost_lo += pair + pair_up + pair_art
-            s.ghost_power += wp.dot(pair, die_velocity(e, a, planes))
-    partial[a, lane] = s
+    The kernel: launched on (N, lanes) threads (one lane: one thread a particle), lane i sums the pair terms of
+    P-18..26 (central flux, D^p, D^j, the ghost dies' share) of the neighbours i, i + lanes, ... of particle a in
+    list order into partial[a, i]; :func:`conservation_rates` adds them. Both particles of a pair are read from the
+    stage's ``records`` (:func:`pack_neighbour_records`), so that in compact records both sides are rounded alike
+    (equal velocities give a zero jump). The kernel gradient gw is evaluated on the kernel coordinates K (X itself
+    on a uniform lattice), the pair geometry (reconstruction, normal) on X; W are the kernel volumes of a graded
+    lattice (on a uniform one W = V)."""
+    upwind = momentum or volume
+    code = 1 if graded else 0  # pair_sum's lattice switch
+
+    @wp.kernel(module="unique", enable_backward=False)
+    def flux_sum_lanes(
+        ps: Particles,
+        records: wp.array(dtype=Any),
+        nl: NeighbourList,
+        planes: MirrorPlanes,
+        h_smooth: wp.float64,
+        waves: WaveSpeeds,
+        stab: Stabilisation,
+        lanes: wp.int32,
+        partial: wp.array2d(dtype=FluxSums),
+    ):
+        a, lane = wp.tid()
+        ra = records[a]
+        xa = ra.X
+        Va = wp.float64(ra.V)
+        Wa = ps.W[a]
+        half_lin = wp.float64(0.5) * stab.linear
+        s = FluxSums()
+        for k in range(lane, nl.count[a], lanes):
+            e = nl.entries[a, k]
+            b = neighbour_index(e)
+            rb = records[b]
+            dX = image_point(e, a, rb.X, planes) - xa
+            Vb = wp.float64(rb.V)
+            dK = -dX  # the kernel on the kernel coordinates: on a uniform lattice they are X (no second load)
+            Wb = Wa
+            if wp.static(graded):
+                dK = ps.K[a] - image_point(e, a, ps.K[b], planes)
+                Wb = ps.W[b]
+            gw = wendland_c2_grad(dK, h_smooth)
+            pair = pair_sum(Va, Vb, Wa, Wb, wp.mat33d(ra.PL), image_tensor(e, a, wp.mat33d(rb.PL), planes), gw, code)
+            s.central += pair
+            pair_art = wp.vec3d()
+            if wp.static(artificial):  # Monaghan's repulsion of pairs closing in under tension
+                phi = wendland_c2(wp.length(dK), h_smooth) * stab.inv_w_dx
+                RLb = image_tensor(e, a, ps.RL[b], planes)
+                pair_art = wp.pow(phi, stab.exponent) * pair_sum(Va, Vb, Wa, Wb, ps.RL[a], RLb, gw, code)
+                s.artificial += pair_art
+            pair_up = wp.vec3d()
+            if wp.static(upwind):
+                La = wp.mat33d(ra.L)
+                Lb = image_tensor(e, a, wp.mat33d(rb.L), planes)
+                gs_norm = wp.float64(0.0)  # |g_skew|
+                if wp.static(graded):
+                    gs_norm = wp.length(pair_sum(Va, Vb, Wa, Wb, La, Lb, gw, code))
+                else:
+                    gs_norm = (Va * Vb) * wp.length((La + Lb) * gw)
+                rho_ave = wp.float64(0.5) * (waves.rho0 / wp.float64(ra.J) + waves.rho0 / wp.float64(rb.J))
+                if wp.static(momentum):
+                    Gb = image_tensor(e, a, wp.mat33d(rb.grad_v), planes)
+                    vb = image_velocity(e, a, wp.vec3d(rb.v), planes) - half_lin * (Gb * dX)
+                    jump = vb - (wp.vec3d(ra.v) + half_lin * (wp.mat33d(ra.grad_v) * dX))
+                    pair_up = momentum_dissipation(gs_norm, rho_ave, wp.normalize(dX), jump, waves)
+                    s.upwind += pair_up
+                if wp.static(volume):
+                    pb = wp.float64(rb.p) - half_lin * wp.dot(image_vector(e, a, wp.vec3d(rb.grad_p), planes), dX)
+                    jump_p = pb - (wp.float64(ra.p) + half_lin * wp.dot(wp.vec3d(ra.grad_p), dX))
+                    s.volume += gs_norm / (wp.float64(2.0) * rho_ave * waves.cp) * jump_p
+            if wp.static(ghosts):
+                side = die_crossing(e, a, planes)
+                if side == 2:
+                    s.ghost_hi += pair + pair_up + pair_art
+                    s.ghost_power += wp.dot(pair, die_velocity(e, a, planes))
+                elif side == 1:
+                    s.ghost_lo += pair + pair_up + pair_art
+                    s.ghost_power += wp.dot(pair, die_velocity(e, a, planes))
+        partial[a, lane] = s
+
+    for record in (NeighbourRecord, CompactNeighbourRecord):
+        wp.overload(flux_sum_lanes, {"records": wp.array(dtype=record)})
+    return flux_sum_lanes
 
 
 for _record in (NeighbourRecord, CompactNeighbourRecord):
     wp.overload(pack_neighbour_records, {"records": wp.array(dtype=_record)})
-    wp.overload(flux_sum_lanes, {"records": wp.array(dtype=_record)})
 
 
 @wp.kernel
@@ -309,7 +314,9 @@ def eval_conservation_rates(
     the ghost dies' forces [N] and power [W] (h the smoothing length [m]; ``graded`` 1 on a graded lattice)."""
     n = rows(ps)
     wp.launch(pack_neighbour_records, dim=n, inputs=[ps, records])
+    ghosts = planes.dies != 0 or planes.mesh_dies != 0  # flat ghost dies or ghost mesh dies
+    kernel = flux_sum_lanes(bool(stab.momentum), bool(stab.volume), bool(stab.artificial), ghosts, graded != 0)
     # a generic kernel: the scalars typed as its overloads declare them
-    inputs = [ps, records, wp.int32(graded), nl, planes, wp.float64(h), waves, stab, wp.int32(lanes), partial]
-    wp.launch(flux_sum_lanes, dim=(n, lanes), inputs=inputs)
+    inputs = [ps, records, nl, planes, wp.float64(h), waves, stab, wp.int32(lanes), partial]
+    wp.launch(kernel, dim=(n, lanes), inputs=inputs)
     wp.launch(conservation_rates, dim=n, inputs=[partial, lanes, ps, ghost_force_lo, ghost_force_hi, ghost_power])

@@ -56,6 +56,20 @@ class Comm:
         """``values[r]`` goes to rank r; returns what each rank sent to this one, in rank order."""
         return self.mpi.alltoall(values)
 
+    def exchange(self, send: list[list[np.ndarray]], recv: list[list[np.ndarray]]) -> None:
+        """Point-to-point messages without pickling: ``send[r][i]`` (a contiguous host array) goes to rank r and
+        arrives in rank r's ``recv[this rank][i]``, which must have its size; empty arrays are not sent (both
+        sides agree on the sizes). All receives are posted first, then the sends, then both are waited for."""
+        requests = []
+        for r, bufs in enumerate(recv):
+            requests += [self.mpi.Irecv(b, source=r, tag=i) for i, b in enumerate(bufs) if b.size and r != self.rank]
+        for r, bufs in enumerate(send):
+            requests += [self.mpi.Isend(b, dest=r, tag=i) for i, b in enumerate(bufs) if b.size and r != self.rank]
+        if requests:
+            from mpi4py import MPI
+
+            MPI.Request.Waitall(requests)
+
     def min(self, value: float) -> float:
         """The smallest ``value`` of all ranks (exact in any order)."""
         return float(min(self.allgather(float(value))))

@@ -45,6 +45,7 @@ class HaloExchange:
         # every halo row, for the neighbour passes to skip (their results come from the owners)
         self.halo_rows = wp.array(halo.astype(np.int32), dtype=wp.int32, device=device)
         self.no_neighbours = wp.zeros(len(halo), dtype=wp.int32, device=device)
+        self._buffers: dict[tuple, tuple[list, list]] = {}  # per exchanged fields: send and receive buffers
         self.bytes_sent = 0  # since this rank's last decomposition [B]
         self.exchanges = 0
         self.seconds = 0.0  # wall time in the exchanges (packing, messages, unpacking) [s]
@@ -57,25 +58,49 @@ class HaloExchange:
 
     def exchange(self, names: tuple[str, ...], source: Any = None) -> None:
         """Copy the fields ``names`` of :class:`~warp_sph.kernels.particles.Particles` (or of the struct ``source``,
-        e.g. the temperature field's) from each owner into the halo rows of every rank: per peer, the rows it needs
-        gathered on the device into one buffer a field, one message, and the buffers it sends scattered into the
-        halo rows."""
+        e.g. the temperature field's) from each owner into the halo rows of every rank: per peer and field, the rows
+        it needs gathered on the device into a buffer, one message (staged through pinned host memory from a GPU),
+        and the buffers received scattered into the halo rows. The buffers are allocated at the first exchange of
+        these fields and kept for this decomposition."""
         start = time.perf_counter()
         fields = [getattr(self.particles if source is None else source, n) for n in names]
-        out = []
-        for rows in self.send_rows:
-            part = []
-            for f in fields:
-                buf = wp.empty(rows.shape[0], dtype=f.dtype, device=f.device)
-                if rows.shape[0]:
-                    reduce.eval_gather_rows(f, rows, buf)
-                part.append(buf.numpy())
-            out.append(part)
-        self.bytes_sent += sum(b.nbytes for part in out for b in part)
-        self.exchanges += 1
-        got = self.comm.alltoall(out)
-        for rows, part in zip(self.recv_rows, got, strict=True):
+        key = (names, id(source))
+        if key not in self._buffers:
+            self._buffers[key] = self._allocate(fields)
+        send, recv = self._buffers[key]
+        staged = False
+        for rows, part in zip(self.send_rows, send, strict=True):
             if rows.shape[0]:
-                for f, values in zip(fields, part, strict=True):
-                    reduce.eval_scatter_rows(wp.array(values, dtype=f.dtype, device=f.device), rows, f)
+                for f, (dev, host) in zip(fields, part, strict=True):
+                    reduce.eval_gather_rows(f, rows, dev)
+                    if host is not dev:
+                        wp.copy(host, dev)
+                        staged = True
+        if staged:  # the copies into pinned memory are asynchronous
+            wp.synchronize_device(fields[0].device)
+        self.comm.exchange(
+            [[h.numpy() for _, h in part] for part in send], [[h.numpy() for _, h in part] for part in recv]
+        )
+        self.bytes_sent += sum(h.capacity for part in send for _, h in part)
+        self.exchanges += 1
+        for rows, part in zip(self.recv_rows, recv, strict=True):
+            if rows.shape[0]:
+                for f, (dev, host) in zip(fields, part, strict=True):
+                    if host is not dev:
+                        wp.copy(dev, host)
+                    reduce.eval_scatter_rows(dev, rows, f)
         self.seconds += time.perf_counter() - start
+
+    def _allocate(self, fields: list[wp.array]) -> tuple[list, list]:
+        """Per peer and field, (device buffer, host buffer) for the send and the receive side: on a GPU the host
+        buffer is pinned memory, on the CPU it is the device buffer itself."""
+        device = fields[0].device
+
+        def pair(n: int, dtype: Any) -> tuple[wp.array, wp.array]:
+            dev = wp.empty(n, dtype=dtype, device=device)
+            return dev, (wp.empty(n, dtype=dtype, device="cpu", pinned=True) if device.is_cuda else dev)
+
+        def side(rows_per_peer: list[wp.array]) -> list:
+            return [[pair(rows.shape[0], f.dtype) for f in fields] for rows in rows_per_peer]
+
+        return side(self.send_rows), side(self.recv_rows)

@@ -18,11 +18,16 @@ F = TypeVar("F", bound=Callable[..., Any])
 
 
 def resolve_device(name: str) -> str:
-    """Check that a Warp device exists; raise InputError naming the available ones otherwise."""
+    """Check that a Warp device exists and return its alias; ``cuda`` names the first GPU (under mpiexec each rank
+    maps it to a GPU of its own first, :meth:`warp_sph.parallel.Comm.device`). Raises InputError naming the
+    available devices otherwise."""
     wp.init()
     available = [d.alias for d in wp.get_devices()]
+    if name == "cuda" and wp.get_cuda_device_count() > 0:
+        return wp.get_cuda_device(0).alias
     if name not in available:
-        raise InputError(f"device '{name}' is not available here: use one of {', '.join(available)}.")
+        gpus = " ('cuda': the first GPU)" if wp.get_cuda_device_count() > 0 else ""
+        raise InputError(f"device '{name}' is not available here: use one of {', '.join(available)}{gpus}.")
     return name
 
 
