@@ -11,6 +11,7 @@ pairs into stiff springs: measured, a particle 0.9 of the support from a corner 
 
 import warp as wp
 
+from warp_sph.kernels.kernel_stretch import pair_metric, stretched_kernel_grad
 from warp_sph.kernels.mirror import MirrorPlanes, image_point, neighbour_index
 from warp_sph.kernels.neighbour_list import NeighbourList
 from warp_sph.kernels.particles import Particles, rows
@@ -33,6 +34,7 @@ def regularised_inverse(M: wp.mat33d, cond_limit: wp.float64) -> wp.mat33d:
 def correction_matrix(
     ps: Particles,
     graded: wp.int32,
+    stretched: wp.int32,
     nl: NeighbourList,
     planes: MirrorPlanes,
     h: wp.float64,
@@ -59,7 +61,10 @@ def correction_matrix(
         dk = d
         if graded != 0:  # the kernel coordinates (on a uniform lattice they are X)
             dk = ka - image_point(e, a, ps.K[b], planes)
-        M += ps.W[b] * wp.outer(wendland_c2_grad(dk, h), -dk)
+        gw = wendland_c2_grad(dk, h)
+        if stretched != 0:  # the stretch-following kernel (kernels/kernel_stretch.py)
+            gw = stretched_kernel_grad(dk, pair_metric(e, a, b, ps.T, planes), h)
+        M += ps.W[b] * wp.outer(gw, -dk)
         dmin = wp.min(dmin, wp.length(d))
     ps.min_distance[a] = dmin
     norm_m = frobenius(M)
@@ -110,10 +115,13 @@ def eval_correction_matrices(
     h: float,
     cond_limit: float,
     n_regularised: wp.array,
+    stretched: int = 0,
 ) -> None:
     """Correction matrices L_a, cond(L_a) and the nearest-neighbour distances [m] of the reference; the count of
-    regularised L_a is added to ``n_regularised[0]`` (h the smoothing length [m])."""
-    wp.launch(correction_matrix, dim=rows(ps), inputs=[ps, graded, nl, planes, h, cond_limit, n_regularised])
+    regularised L_a is added to ``n_regularised[0]`` (h the smoothing length [m]; ``stretched`` 1: the
+    stretch-following kernel)."""
+    wp.launch(correction_matrix, dim=rows(ps),
+              inputs=[ps, graded, stretched, nl, planes, h, cond_limit, n_regularised])  # fmt: skip
 
 
 def eval_pair_min_distance(ps: Particles, nl: NeighbourList, planes: MirrorPlanes) -> None:

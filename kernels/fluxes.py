@@ -15,6 +15,7 @@ from typing import Any
 
 import warp as wp
 
+from warp_sph.kernels.kernel_stretch import pair_metric, stretched_kernel_grad
 from warp_sph.kernels.mirror import (
     MirrorPlanes,
     die_crossing,
@@ -164,7 +165,9 @@ def add_flux_sums(s: FluxSums, t: FluxSums) -> FluxSums:
 
 
 @functools.cache
-def flux_sum_lanes(momentum: bool, volume: bool, artificial: bool, ghosts: bool, graded: bool) -> wp.Kernel:
+def flux_sum_lanes(
+    momentum: bool, volume: bool, artificial: bool, ghosts: bool, graded: bool, stretched: bool = False
+) -> wp.Kernel:
     """The flux pass's kernel for the terms a run has, compiled when first asked for: D^p (``momentum``), D^j
     (``volume``), the artificial stress, ghost dies (flat or mesh) and a graded lattice. One source, specialised:
     a term a run does not have costs it no registers (on a GPU the registers bound the pass, docs/PERFORMANCE.md
@@ -211,6 +214,10 @@ def flux_sum_lanes(momentum: bool, volume: bool, artificial: bool, ghosts: bool,
                 dK = ps.K[a] - image_point(e, a, ps.K[b], planes)
                 Wb = ps.W[b]
             gw = wendland_c2_grad(dK, h_smooth)
+            if wp.static(stretched):  # the stretch-following kernel (kernels/kernel_stretch.py)
+                T_ab = pair_metric(e, a, b, ps.T, planes)
+                gw = stretched_kernel_grad(dK, T_ab, h_smooth)
+                dK = T_ab * dK  # the kernel's argument, for the artificial stress's ratio
             pair = pair_sum(Va, Vb, Wa, Wb, wp.mat33d(ra.PL), image_tensor(e, a, wp.mat33d(rb.PL), planes), gw, code)
             s.central += pair
             pair_art = wp.vec3d()
@@ -307,6 +314,7 @@ def eval_conservation_rates(
     ghost_force_lo: wp.array,
     ghost_force_hi: wp.array,
     ghost_power: wp.array,
+    stretched: bool = False,
 ) -> None:
     """Rates of P-18, P-20, P-21 with D^p, D^j: the stage's neighbour records packed into ``records``
     (:class:`NeighbourRecord` or :class:`CompactNeighbourRecord`, N), the pair terms on ``lanes`` threads per
@@ -315,7 +323,8 @@ def eval_conservation_rates(
     n = rows(ps)
     wp.launch(pack_neighbour_records, dim=n, inputs=[ps, records])
     ghosts = planes.dies != 0 or planes.mesh_dies != 0  # flat ghost dies or ghost mesh dies
-    kernel = flux_sum_lanes(bool(stab.momentum), bool(stab.volume), bool(stab.artificial), ghosts, graded != 0)
+    kernel = flux_sum_lanes(bool(stab.momentum), bool(stab.volume), bool(stab.artificial), ghosts, graded != 0,
+                            stretched)  # fmt: skip
     # a generic kernel: the scalars typed as its overloads declare them
     inputs = [ps, records, nl, planes, wp.float64(h), waves, stab, wp.int32(lanes), partial]
     wp.launch(kernel, dim=(n, lanes), inputs=inputs)

@@ -6,6 +6,7 @@ V_a df_a/dt = sum_b 1/2 (v_b - v_a) (x) g_ab = V_a (grad v)_a.
 
 import warp as wp
 
+from warp_sph.kernels.kernel_stretch import pair_metric, stretched_kernel_grad
 from warp_sph.kernels.mirror import MirrorPlanes, image_point, image_velocity, neighbour_index
 from warp_sph.kernels.neighbour_list import NeighbourList
 from warp_sph.kernels.particles import Particles, rows
@@ -30,6 +31,7 @@ def gradient_sum_lanes(
     h: wp.float64,
     lanes: wp.int32,
     partial: wp.array2d(dtype=GradientSums),
+    stretched: wp.int32,
 ):
     """The gradient pass on ``lanes`` threads per particle (launched on (N, lanes); one lane: one thread per
     particle): lane i sums P-17 for v and p over the neighbours i, i + lanes, ... of a in list order into
@@ -43,7 +45,11 @@ def gradient_sum_lanes(
     for k in range(lane, nl.count[a], lanes):
         e = nl.entries[a, k]
         b = neighbour_index(e)
-        gw = ps.W[b] * (La * wendland_c2_grad(ka - image_point(e, a, ps.K[b], planes), h))
+        dk = ka - image_point(e, a, ps.K[b], planes)
+        g = wendland_c2_grad(dk, h)
+        if stretched != 0:  # the stretch-following kernel (kernels/kernel_stretch.py)
+            g = stretched_kernel_grad(dk, pair_metric(e, a, b, ps.T, planes), h)
+        gw = ps.W[b] * (La * g)
         s.gv += wp.outer(image_velocity(e, a, ps.v[b], planes) - va, gw)
         s.gp += (ps.p[b] - pa) * gw
     partial[a, lane] = s
@@ -68,10 +74,10 @@ def velocity_and_pressure_gradients(
 
 
 def eval_gradients(
-    ps: Particles, nl: NeighbourList, planes: MirrorPlanes, h: float, lanes: int, partial: wp.array
+    ps: Particles, nl: NeighbourList, planes: MirrorPlanes, h: float, lanes: int, partial: wp.array, stretched: int = 0
 ) -> None:
     """Corrected gradients grad v [1/s] and grad p [Pa/m] (P-17, P-19): the neighbour sums on ``lanes`` threads per
     particle into ``partial`` (N, lanes), then added in lane order; h the smoothing length [m]."""
     n = rows(ps)
-    wp.launch(gradient_sum_lanes, dim=(n, lanes), inputs=[ps, nl, planes, h, lanes, partial])
+    wp.launch(gradient_sum_lanes, dim=(n, lanes), inputs=[ps, nl, planes, h, lanes, partial, stretched])
     wp.launch(velocity_and_pressure_gradients, dim=n, inputs=[partial, lanes, ps])

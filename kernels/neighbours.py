@@ -13,6 +13,7 @@ it stay in bounds) and reports its true count in ``max_count``, so the caller se
 import warp as wp
 
 from warp_sph.kernels.contact import FLAT_TOL, MeshDie, die_distance
+from warp_sph.kernels.kernel_stretch import pair_metric
 from warp_sph.kernels.mirror import (
     DIE_IMAGE_FLAG,
     IMAGE_CODES,
@@ -60,8 +61,13 @@ def build_neighbour_list(
     planes: MirrorPlanes,
     nl: NeighbourList,
     max_count: wp.array(dtype=wp.int32),
+    T: wp.array(dtype=wp.mat33d),
+    support: wp.float64,
+    stretched: wp.int32,
 ):
-    """All particles and mirror images b != a with |X_a - X_b| < radius (the support 2h) [m].
+    """All particles and mirror images b != a with |X_a - X_b| < radius (the support 2h) [m]; with the
+    stretch-following kernel (``stretched`` = 1; kernels/kernel_stretch.py) those found within ``radius`` (the
+    support times the largest stretch) that lie within the ``support`` of the pair's metric, |T_ab (X_a - X_b)|.
 
     The images of b near a are the particles near the image of a: the grid is queried at each
     reflection of X_a that lies within twice the support of X_a, i.e. wherever X_a is within the support
@@ -83,9 +89,15 @@ def build_neighbour_list(
                 while wp.hash_grid_query_next(query, b):
                     d = wp.length(X[b] - q)
                     if d < radius and d > tiny:
-                        if n < nl.capacity:
-                            nl.entries[a, n] = pack_neighbour(b, code)
-                        n += 1
+                        e = pack_neighbour(b, code)
+                        inside = True
+                        if stretched != 0:
+                            dX = xa - image_point(e, a, X[b], planes)
+                            inside = wp.length(pair_metric(e, a, b, T, planes) * dX) < support
+                        if inside:
+                            if n < nl.capacity:
+                                nl.entries[a, n] = e
+                            n += 1
     nl.count[a] = wp.min(n, nl.capacity)
     wp.atomic_max(max_count, 0, n)
 
@@ -210,11 +222,22 @@ def append_die_images(
 
 
 def eval_neighbour_list(
-    grid: wp.uint64, X: wp.array, radius: float, planes: MirrorPlanes, nl: NeighbourList, max_count: wp.array
+    grid: wp.uint64,
+    X: wp.array,
+    radius: float,
+    planes: MirrorPlanes,
+    nl: NeighbourList,
+    max_count: wp.array,
+    T: wp.array | None = None,
+    support: float = 0.0,
 ) -> None:
     """The lists of all particles and mirror images within ``radius`` [m] of each X_a [m], from the hash grid built
-    on X; the largest true count into ``max_count[0]`` (preset to 0)."""
-    wp.launch(build_neighbour_list, dim=X.shape[0], inputs=[grid, X, radius, planes, nl, max_count])
+    on X; the largest true count into ``max_count[0]`` (preset to 0). With the kernel metrics ``T`` (the
+    stretch-following kernel) only the pairs within ``support`` [m] in their metric."""
+    stretched = T is not None
+    metric = T if stretched else wp.zeros(1, dtype=wp.mat33d, device=X.device)
+    wp.launch(build_neighbour_list, dim=X.shape[0],
+              inputs=[grid, X, radius, planes, nl, max_count, metric, support, int(stretched)])  # fmt: skip
 
 
 def eval_displacement_since_build(X: wp.array, X_built: wp.array, minus_displacement: wp.array) -> None:

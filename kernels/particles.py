@@ -57,6 +57,7 @@ class Particles:
     stretch: wp.array(dtype=wp.vec3d)  # dX/dK per axis [-]
     T_n: wp.array(dtype=wp.float64)  # temperature at t_n [K] (hot forging; unread in an isothermal run)
     RL: wp.array(dtype=wp.mat33d)  # artificial stress R L [Pa] (kernels/artificial_stress.py; one row when off)
+    T: wp.array(dtype=wp.mat33d)  # kernel metric S^-1 of the stretch-following kernel [-] (kernels/kernel_stretch.py)
 
 
 def rows(ps: Particles) -> int:

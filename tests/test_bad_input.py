@@ -17,6 +17,7 @@ SCENE = str(Path(__file__).resolve().parents[1] / "scenes" / "necking_bar.py")
     "args,message",
     [
         (["--device", "cuda:7"], "device 'cuda:7' is not available"),
+        (["--device", "gpu"], "device 'gpu' is not available here: use one of cpu"),
         (["--dx=-1e-3"], "must be a positive length"),
         (["--dx", "5e-3"], "too coarse"),
         (["--time-scale", "0"], "positive factor"),
@@ -307,3 +308,17 @@ def test_run_scene_refuses_a_folder_holding_a_run_and_overwrite_clears_it(tmp_pa
     assert sorted(p.name for p in (tmp_path / "frames").iterdir()) == ["particles_00000.vtu", "particles_00001.vtu"]
     assert (tmp_path / "notes.txt").read_text() == "mine", "files that are not a run's outputs are kept"
     run_scene(sim(), tmp_path, 2e-6, row, ["step", "time"], frames=1, quiet=True, resume=True)  # resume: allowed
+
+
+def test_device_cuda_names_the_first_gpu_or_is_refused_without_one():
+    """'cuda' (what each MPI rank maps to its own GPU) is the first GPU where there is one, else a clear refusal."""
+    import warp as wp
+
+    from warp_sph.errors import InputError
+    from warp_sph.solver import resolve_device
+
+    if wp.get_cuda_device_count() > 0:
+        assert resolve_device("cuda") == "cuda:0"
+    else:
+        with pytest.raises(InputError, match="device 'cuda' is not available here: use one of cpu"):
+            resolve_device("cuda")

@@ -48,14 +48,15 @@ def layer_gap_ratio(x: np.ndarray, columns: list[np.ndarray]) -> float:
     return worst
 
 
-def run(eps: float, h_over_dx: float, strain: float, every: int) -> list[dict[str, float]]:
+def run(eps: float, h_over_dx: float, strain: float, every: int, stretch: float = 1.0) -> list[dict[str, float]]:
     """History rows of one block run (artificial-stress factor ``eps``, smoothing length over spacing), pulled to
     the engineering ``strain`` (negative: pushed, uniaxial compression)."""
     body = ws.box((0, 0, 0), (W, W, L), DX, symmetry=[("x", 0.0), ("y", 0.0), ("z", 0.0)], node_faces=[("z", L)])
     speed = SPEED if strain > 0 else -SPEED
     v_top, u_top = smoothstep_ramp(speed, RAMP)
     top = ws.PrescribedVelocity("top", lambda x: x[:, 2] > L - 1e-6, lambda t: (0, 0, v_top(t)), (False, False, True))
-    settings = ws.SolverSettings(volume_dissipation=False, artificial_stress=eps, h_over_dx=h_over_dx)
+    settings = ws.SolverSettings(volume_dissipation=False, artificial_stress=eps, h_over_dx=h_over_dx,
+                                 kernel_stretch=stretch)
     sim = ws.Simulation(ws.Scene(body, STEEL, prescribed=[top]), settings)
     X0 = body.positions
     keys = np.round(X0[:, :2] / DX, 6)
@@ -67,7 +68,7 @@ def run(eps: float, h_over_dx: float, strain: float, every: int) -> list[dict[st
         force = 4 * s.reaction("top")[2]  # the full section 2W x 2W
         ref = analytic_force(1 + e, (2 * W) ** 2, STEEL)
         gap = layer_gap_ratio(s.positions(), columns)
-        rows.append({"eps": eps, "h_over_dx": h_over_dx, "strain": e, "force_N": force, "analytic_N": ref,
+        rows.append({"eps": eps, "h_over_dx": h_over_dx, "kernel_stretch": stretch, "strain": e, "force_N": force, "analytic_N": ref,
                      "force_error": force / ref - 1, "layer_gap_ratio": gap})  # fmt: skip
 
     sim.run(end_time=RAMP + (strain * L - u_top(RAMP)) / speed, callback=record, every=every)

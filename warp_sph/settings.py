@@ -76,6 +76,11 @@ class SolverSettings:
             0 (default): off.
         artificial_stress_exponent: Exponent n [-] on the kernel ratio W(r) / W(dx) of that repulsion (4, as
             Gray et al.).
+        kernel_stretch: The largest stretch [-] the kernel follows (METHOD.md §3, the stretch-following kernel):
+            where the body has stretched since t = 0 (an eigenvalue lambda > 1 of V = sqrt(F F^T)), each pair's
+            kernel is stretched with it, up to this factor, so that the neighbours a stretch pulls apart stay in
+            each other's support; compressed directions keep the isotropic kernel. 1 (default): the isotropic
+            kernel of the paper.
     """
 
     device: str = "cpu"
@@ -101,6 +106,7 @@ class SolverSettings:
     time_scale: float = 1.0
     artificial_stress: float = 0.0
     artificial_stress_exponent: float = 4.0
+    kernel_stretch: float = 1.0
 
     def __post_init__(self) -> None:
         if not (self.mass_scaling >= 1.0 and math.isfinite(self.mass_scaling)):
@@ -134,6 +140,8 @@ class SolverSettings:
         if not (1.0 <= self.artificial_stress_exponent <= 12.0):
             raise InputError(f"artificial_stress_exponent = {self.artificial_stress_exponent} must lie in [1, 12] "
                              "(4 is the published value).")  # fmt: skip
+        if not (1.0 <= self.kernel_stretch <= 8.0):
+            raise InputError(f"kernel_stretch = {self.kernel_stretch} must lie in [1, 8] (1: the isotropic kernel).")
         if self.reorder_interval < 0:
             raise InputError("reorder_interval must be >= 0 steps (0: keep the particle order).")
         if not self.cond_limit > 1:

@@ -203,7 +203,7 @@ class Integrator:
     def gradients(self) -> None:
         """P-17 / P-19: grad v and grad p."""
         gradients.eval_gradients(self.ps, self.search.lists, self.boundaries.mirror_planes, self.h, self.lanes,
-                                 self.gradient_lanes)  # fmt: skip
+                                 self.gradient_lanes, int(self.settings.kernel_stretch > 1.0))  # fmt: skip
         if self.halo is not None:  # the flux pass reads the neighbours' gradients
             self.halo.exchange(GRADIENT_FIELDS)
 
@@ -213,7 +213,7 @@ class Integrator:
         fluxes.eval_conservation_rates(self.ps, self.records, self.graded, self.search.lists,
                                        self.boundaries.mirror_planes, self.h, self.waves, self.stab, self.lanes,
                                        self.flux_lanes, self.dies.ghost_force["lo"], self.dies.ghost_force["hi"],
-                                       self.dies.ghost_power)  # fmt: skip
+                                       self.dies.ghost_power, self.settings.kernel_stretch > 1.0)  # fmt: skip
 
     @on_device
     def project_angular_momentum(self) -> None:

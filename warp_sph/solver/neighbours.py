@@ -99,6 +99,8 @@ class NeighbourSearch:
         planes: MirrorPlanes,
         extend: Callable[[wp.uint64, NeighbourList, wp.array], None],
         derive: Callable[[NeighbourList], None],
+        metric: wp.array | None = None,
+        reach: float = 1.0,
     ) -> tuple[int, int]:
         """Lists of the particles within the support of the kernel coordinates K [m], with their mirror images.
 
@@ -108,6 +110,10 @@ class NeighbourSearch:
         kernels/neighbours.py). With a Verlet skin the lists are selected from candidate lists (support + skin)
         that are rebuilt only once some particle has moved more than half the skin since they were built (checked
         at the same synchronisation; then the passes are redone on fresh candidates).
+
+        With the stretch-following kernel, ``metric`` holds the kernel metrics T and ``reach`` the largest stretch
+        s_max of any particle: the grid is searched within ``reach`` supports and a pair kept within the support of
+        its metric (kernels/kernel_stretch.py).
 
         Returns:
             The largest neighbour count and the number of regrowths.
@@ -124,7 +130,8 @@ class NeighbourSearch:
                 neighbours.eval_select_neighbours(K, self.X_built, self.support, planes, self.candidates, self.lists,
                                                   self.max_count, self.minus_displacement)  # fmt: skip
             else:
-                neighbours.eval_neighbour_list(self.grid.id, K, self.support, planes, self.lists, self.max_count)
+                neighbours.eval_neighbour_list(self.grid.id, K, reach * self.support, planes, self.lists,
+                                               self.max_count, metric, self.support)  # fmt: skip
             extend(self.grid.id, self.lists, self.max_count)
             derive(self.lists)
             max_count = int(self.max_count.numpy()[0])  # the step's host synchronisation

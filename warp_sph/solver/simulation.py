@@ -27,9 +27,10 @@ from typing import Any
 import numpy as np
 import warp as wp
 
+from warp_sph.dies import MeshDie
 from warp_sph.errors import InputError
 from warp_sph.flow_stress import no_flow_stress
-from warp_sph.kernels import constitutive, correction, mirror
+from warp_sph.kernels import constitutive, correction, kernel_stretch, mirror
 from warp_sph.kernels.mirror import MirrorPlanes
 from warp_sph.material import Material, property_table
 from warp_sph.scene import Scene
@@ -106,6 +107,22 @@ def stretch_from(
     pts = [(T, a) for T, a in zip(temperatures, alpha, strict=True) if abs(T - T0) > 1e-6 * T0]
     rebased = [((1.0 + a * (T - T_ref)) / theta0 - 1.0) / (T - T0) for T, a in pts]
     return [T for T, _ in pts], rebased
+
+
+def check_kernel_stretch(scene: Scene, settings: SolverSettings, graded: bool) -> None:
+    """Refuse, before any work, what the stretch-following kernel does not combine with yet."""
+    what = []
+    if graded:
+        what.append("a graded lattice (its kernel coordinates are fixed)")
+    if settings.verlet_skin > 0:
+        what.append("a Verlet skin (its candidates are searched within the isotropic support)")
+    if scene.heat is not None:
+        what.append("heat transfer (its conduction uses the isotropic kernel)")
+    if any(isinstance(d, MeshDie) and d.ghosts for d in scene.dies):
+        what.append("ghost mesh dies (their images are searched within the isotropic support)")
+    if what:
+        raise InputError(f"kernel_stretch = {settings.kernel_stretch} does not work with {'; '.join(what)} yet: "
+                         "use kernel_stretch = 1 there.")  # fmt: skip
 
 
 class Simulation:
@@ -190,6 +207,13 @@ class Simulation:
         self.min_spacing = body.min_spacing  # the finest lattice spacing [m] (dx on a uniform lattice)
         kpos = body.positions if body.kernel_positions is None else body.kernel_positions
         self.neighbour_search = NeighbourSearch(self.n, self.support, self.dx, kpos, settings, chunk)
+        # the stretch-following kernel (kernels/kernel_stretch.py): each particle's metric T, renewed with the reference
+        self.stretched = settings.kernel_stretch > 1.0
+        if self.stretched:
+            check_kernel_stretch(scene, settings, self._graded)
+        eye = np.tile(np.eye(3), (self.n if self.stretched else 1, 1, 1))
+        self.particles.T = wp.array(eye, dtype=wp.mat33d)
+        self._minus_stretch = wp.zeros(self.n if self.stretched else 1, dtype=wp.float64)
         self.n_regularised = wp.zeros(1, dtype=wp.int32)
         self.time_step = TimeStep(settings, mat.cp, self.dx, self.min_spacing, chunk, n_chunks)
         if self.heat is not None:
@@ -291,12 +315,19 @@ class Simulation:
         def correction_and_dt(lists) -> None:
             self.n_regularised.zero_()
             correction.eval_correction_matrices(ps, int(self._graded), lists, planes, self.h,
-                                                self.settings.cond_limit, self.n_regularised)  # fmt: skip
+                                                self.settings.cond_limit, self.n_regularised,
+                                                int(self.stretched))  # fmt: skip
             self.time_step.queue(ps.min_distance)
             if self.heat is not None:
                 self.heat.find_surface(lists, planes)  # §11: the free surface that exchanges heat with the air
 
-        max_count, regrowths = self.neighbour_search.update(ps.K, planes, die_images, correction_and_dt)
+        metric, reach = None, 1.0
+        if self.stretched:  # §3: the kernel metrics of the reference, and how far the longest of them reaches
+            kernel_stretch.eval_kernel_metric(ps, self.settings.kernel_stretch, self._minus_stretch)
+            reach = -self.reductions.min(self._minus_stretch)
+            metric = ps.T
+        max_count, regrowths = self.neighbour_search.update(ps.K, planes, die_images, correction_and_dt, metric,
+                                                            reach)  # fmt: skip
         if self.integrator.halo is not None:  # a decomposed run: the halo rows' L (and heat scale) from the owners
             self.integrator.halo.exchange(("L",))
             if self.heat is not None:
