@@ -161,3 +161,16 @@ def test_the_ledger_closes_when_a_ghost_die_comes_into_contact():
     e = sim.energies()
     assert e["external"] > 0.5 * e["plastic"] > 0
     assert abs(e["balance_error"]) < 0.01 * e["external"], f"balance {e['balance_error'] / e['external']:.2%}"
+
+
+def test_moving_ghost_die_needs_the_reference_renewed_every_step(copper):
+    """A moving ghost die mirrors across its face where it is now: with a kept reference the images would sit where
+    the die was, so such a set-up is refused before any step; a ghost die at rest (a rigid wall) is accepted."""
+    body = ws.box((0, 0, 0), (4e-3, 4e-3, 4e-3), 1e-3)
+    moving = FlatDie("top", point=(0, 0, 4e-3), normal=(0, 0, -1), velocity=(0, 0, -1.0), ghosts=True)
+    for interval in (0, 5):
+        with pytest.raises(ws.InputError, match="moving ghost dies \\['top'\\]"):
+            ws.Simulation(ws.Scene(body, copper, dies=[moving]), ws.SolverSettings(reference_interval=interval))
+    wall = FlatDie("floor", point=(0, 0, 0), normal=(0, 0, 1), ghosts=True)
+    sim = ws.Simulation(ws.Scene(body, copper, dies=[wall]), ws.SolverSettings(reference_interval=0))
+    assert sim.dies.ghost_names == ["floor"]

@@ -524,6 +524,7 @@ def build(job: Job, end_time: float | None = None, body: ws.Body | None = None) 
         time_scale=s.time_scale,
         artificial_stress=s.artificial_stress,
         artificial_stress_exponent=s.artificial_stress_exponent,
+        kernel_stretch=s.kernel_stretch,
     )
     scene = ws.Scene(body, material(job), dies=dies, prescribed=prescribed, initial_velocity=v0, name=job.name,
                      heat=heat_conditions(job))  # fmt: skip

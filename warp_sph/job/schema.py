@@ -473,6 +473,14 @@ class Solver:
     )
     artificial_stress_exponent: float = key(4.0, "Exponent on W(r) / W(dx) of the artificial stress.", "-", lo=1.0,
                                             hi=12.0)  # fmt: skip
+    kernel_stretch: float = key(
+        1.0,
+        "Largest stretch the kernel follows (docs/METHOD.md §3, the stretch-following kernel; 1: the isotropic "
+        "kernel).",
+        "-",
+        lo=1.0,
+        hi=8.0,
+    )
     momentum_dissipation: bool = key(True, "Upwind term D^p of the momentum equation.", kind="bool")
     volume_dissipation: bool = key(True, "Upwind term D^j of the volume map.", kind="bool")
     reconstruction: Literal["linear", "constant"] = key(

@@ -87,6 +87,9 @@ class DecomposedSimulation:
             value = getattr(settings, key, None)
             if value:
                 raise InputError(f"a decomposed run does not handle {what} yet: run it on one rank.")
+        if settings.kernel_stretch > 1.0:
+            raise InputError("a decomposed run does not handle the stretch-following kernel (solver.kernel_stretch) "
+                             "yet: run it on one rank.")  # fmt: skip
         self.support = 2.0 * settings.h_over_dx * self.body.dx
         self.margin = float(self.body.dx if margin is None else margin)
         self.skin = settings.verlet_skin * self.body.dx

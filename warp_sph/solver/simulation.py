@@ -109,6 +109,13 @@ def stretch_from(
     return [T for T, _ in pts], rebased
 
 
+def _at_rest(velocity: object) -> bool:
+    """Whether a die's velocity is a constant zero (not a function of time, not a press)."""
+    if callable(velocity) or not isinstance(velocity, (tuple, list, np.ndarray)):
+        return False
+    return not np.any(np.asarray(velocity, dtype=float))
+
+
 def check_kernel_stretch(scene: Scene, settings: SolverSettings, graded: bool) -> None:
     """Refuse, before any work, what the stretch-following kernel does not combine with yet."""
     what = []
@@ -238,6 +245,14 @@ class Simulation:
                 f"verlet_skin = {settings.verlet_skin} with ghost dies {self.dies.ghost_names}: their planes move "
                 "against the particles, which the skin's displacement check does not see; use verlet_skin = 0 with "
                 "ghost dies."
+            )
+        moving_ghosts = [d.name for d in scene.dies if d.ghosts and not _at_rest(d.velocity)]
+        if settings.reference_interval != 1 and moving_ghosts:
+            raise InputError(
+                f"reference_interval = {settings.reference_interval} with the moving ghost dies {moving_ghosts}: "
+                "their images are mirrored across the die's face where it is now, while the kernel keeps the "
+                "reference of an earlier step, so the images sit in the wrong place. Use reference_interval = 1 "
+                "with moving ghost dies, or kinematic contact for them (ghosts = False)."
             )
         v0 = scene.velocity0()
         self.kinetic0 = float(0.5 * np.sum(mat.rho0 * body.volumes * np.sum(v0 * v0, axis=1)))  # [J] at t = 0
