@@ -4,6 +4,8 @@ The velocity gradient is also the rate of the incremental deformation gradient (
 V_a df_a/dt = sum_b 1/2 (v_b - v_a) (x) g_ab = V_a (grad v)_a.
 """
 
+import functools
+
 import warp as wp
 
 from warp_sph.kernels.kernel_stretch import pair_metric, stretched_kernel_grad
@@ -23,36 +25,43 @@ class GradientSums:
     gp: wp.vec3d
 
 
-@wp.kernel
-def gradient_sum_lanes(
-    ps: Particles,
-    nl: NeighbourList,
-    planes: MirrorPlanes,
-    h: wp.float64,
-    lanes: wp.int32,
-    partial: wp.array2d(dtype=GradientSums),
-    stretched: wp.int32,
-):
-    """The gradient pass on ``lanes`` threads per particle (launched on (N, lanes); one lane: one thread per
-    particle): lane i sums P-17 for v and p over the neighbours i, i + lanes, ... of a in list order into
-    partial[a, i] (the kernel on the kernel coordinates K: X itself on a uniform lattice)."""
-    a, lane = wp.tid()
-    ka = ps.K[a]
-    va = ps.v[a]
-    pa = ps.p[a]
-    La = ps.L[a]
-    s = GradientSums()
-    for k in range(lane, nl.count[a], lanes):
-        e = nl.entries[a, k]
-        b = neighbour_index(e)
-        dk = ka - image_point(e, a, ps.K[b], planes)
-        g = wendland_c2_grad(dk, h)
-        if stretched != 0:  # the stretch-following kernel (kernels/kernel_stretch.py)
-            g = stretched_kernel_grad(dk, pair_metric(e, a, b, ps.T, planes), h)
-        gw = ps.W[b] * (La * g)
-        s.gv += wp.outer(image_velocity(e, a, ps.v[b], planes) - va, gw)
-        s.gp += (ps.p[b] - pa) * gw
-    partial[a, lane] = s
+@functools.cache
+def gradient_sum_lanes(stretched: bool = False) -> wp.Kernel:
+    """The gradient pass's kernel, compiled when first asked for: with the isotropic kernel, or (``stretched``) with
+    the stretch-following kernel of kernels/kernel_stretch.py, which the isotropic pass then holds no registers for.
+
+    The kernel: launched on (N, lanes) threads (one lane: one thread per particle), lane i sums P-17 for v and p
+    over the neighbours i, i + lanes, ... of a in list order into partial[a, i] (the kernel on the kernel
+    coordinates K: X itself on a uniform lattice)."""
+
+    @wp.kernel(module="unique", enable_backward=False)
+    def gradient_sum_lanes(
+        ps: Particles,
+        nl: NeighbourList,
+        planes: MirrorPlanes,
+        h: wp.float64,
+        lanes: wp.int32,
+        partial: wp.array2d(dtype=GradientSums),
+    ):
+        a, lane = wp.tid()
+        ka = ps.K[a]
+        va = ps.v[a]
+        pa = ps.p[a]
+        La = ps.L[a]
+        s = GradientSums()
+        for k in range(lane, nl.count[a], lanes):
+            e = nl.entries[a, k]
+            b = neighbour_index(e)
+            dk = ka - image_point(e, a, ps.K[b], planes)
+            g = wendland_c2_grad(dk, h)
+            if wp.static(stretched):  # the stretch-following kernel (kernels/kernel_stretch.py)
+                g = stretched_kernel_grad(dk, pair_metric(e, a, b, ps.T, planes), h)
+            gw = ps.W[b] * (La * g)
+            s.gv += wp.outer(image_velocity(e, a, ps.v[b], planes) - va, gw)
+            s.gp += (ps.p[b] - pa) * gw
+        partial[a, lane] = s
+
+    return gradient_sum_lanes
 
 
 @wp.kernel
@@ -79,5 +88,5 @@ def eval_gradients(
     """Corrected gradients grad v [1/s] and grad p [Pa/m] (P-17, P-19): the neighbour sums on ``lanes`` threads per
     particle into ``partial`` (N, lanes), then added in lane order; h the smoothing length [m]."""
     n = rows(ps)
-    wp.launch(gradient_sum_lanes, dim=(n, lanes), inputs=[ps, nl, planes, h, lanes, partial, stretched])
+    wp.launch(gradient_sum_lanes(bool(stretched)), dim=(n, lanes), inputs=[ps, nl, planes, h, lanes, partial])
     wp.launch(velocity_and_pressure_gradients, dim=n, inputs=[partial, lanes, ps])
