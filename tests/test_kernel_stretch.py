@@ -42,6 +42,21 @@ def test_off_by_default_and_refused_where_it_does_not_apply_yet(copper):
         ws.Simulation(ws.Scene(body, copper), ws.SolverSettings(kernel_stretch=2.0, verlet_skin=0.3))
 
 
+def test_stretched_block_keeps_the_analytic_force(copper):
+    """The stretch-following kernel in every pass (neighbour build, L, gradients, fluxes) on a block pulled by a
+    mirror plane to 12% strain, where the metric already shrinks the pulled axis to 1/1.12: the force stays on
+    A0 tau/lambda (measured +0.07% at 10%; bound 0.3%) and the layers stay uniform (gap ratio 1.000; bound 1.01)."""
+    import tension_block_study as study
+
+    rows = study.run(0.0, 1.3, 0.12, 25, 4.0, "die")
+    e = np.array([r["strain"] for r in rows])
+    err = np.array([r["force_error"] for r in rows])
+    assert abs(e[-1] - 0.12) < 0.005
+    assert np.abs(err[e > 0.05]).max() < 0.003
+    assert max(r["layer_gap_ratio"] for r in rows) < 1.01
+
+
+@pytest.mark.slow
 def test_block_pulled_by_a_ghost_die_stays_uniform_past_where_the_isotropic_kernel_tears():
     """A block in uniaxial tension (validation/tension_block_study.py --pull die), reference renewed every step.
     Measured (CPU): the isotropic kernel follows the analytic force within 0.15% to 26% strain and tears at 30%
