@@ -11,6 +11,7 @@ whatever the kernel's shape.
 
 import warp as wp
 
+from warp_sph.kernels import reduce
 from warp_sph.kernels.mirror import MirrorPlanes, image_tensor
 from warp_sph.kernels.particles import Particles, rows
 from warp_sph.kernels.sph import wendland_c2_grad
@@ -46,6 +47,12 @@ def kernel_metric(ps: Particles, s_max: wp.float64, minus_stretch: wp.array(dtyp
     minus_stretch[a] = -largest
 
 
-def eval_kernel_metric(ps: Particles, s_max: float, minus_stretch: wp.array) -> None:
-    """Every particle's kernel metric T (``ps.T``) and its largest stretch, negated, into ``minus_stretch``."""
+def eval_kernel_metric(
+    ps: Particles, s_max: float, minus_stretch: wp.array, chunk: int, partial: wp.array, minus_reach: wp.array
+) -> None:
+    """Every particle's kernel metric T (``ps.T``) and its largest stretch, negated, into ``minus_stretch``; their
+    minimum (minus the largest stretch of all) into ``minus_reach[0]``, on the device: over chunks of ``chunk``
+    rows into ``partial``, then over the chunks."""
     wp.launch(kernel_metric, dim=rows(ps), inputs=[ps, wp.float64(s_max), minus_stretch])
+    reduce.eval_chunk_min(minus_stretch, chunk, partial)
+    reduce.eval_chunk_min(partial, partial.shape[0], minus_reach)

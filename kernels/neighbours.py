@@ -62,12 +62,13 @@ def build_neighbour_list(
     nl: NeighbourList,
     max_count: wp.array(dtype=wp.int32),
     T: wp.array(dtype=wp.mat33d),
-    support: wp.float64,
+    minus_reach: wp.array(dtype=wp.float64),
     stretched: wp.int32,
 ):
     """All particles and mirror images b != a with |X_a - X_b| < radius (the support 2h) [m]; with the
-    stretch-following kernel (``stretched`` = 1; kernels/kernel_stretch.py) those found within ``radius`` (the
-    support times the largest stretch) that lie within the ``support`` of the pair's metric, |T_ab (X_a - X_b)|.
+    stretch-following kernel (``stretched`` = 1; kernels/kernel_stretch.py) those found within the support times
+    the largest stretch (-minus_reach[0], on the device) that lie within the support of the pair's metric,
+    |T_ab (X_a - X_b)| < radius.
 
     The images of b near a are the particles near the image of a: the grid is queried at each
     reflection of X_a that lies within twice the support of X_a, i.e. wherever X_a is within the support
@@ -79,21 +80,24 @@ def build_neighbour_list(
     xa = X[a]
     n = int(0)
     tiny = wp.float64(1.0e-9) * radius
+    reach = radius
+    if stretched != 0:
+        reach = -minus_reach[0] * radius
     for code in range(IMAGE_CODES):  # reflection bits, and which of them cross the axis' upper plane
         if image_code_valid(code, planes):
             s = reflection_signs(code_reflections(code))
             q = reflect_point(s, xa, plane_value(code_upper(code), planes.offset, planes.offset_hi))
-            if wp.length(q - xa) < wp.float64(2.0) * radius:  # a within the support of the plane(s) crossed
-                query = wp.hash_grid_query(grid, q, radius)
+            if wp.length(q - xa) < wp.float64(2.0) * reach:  # a within the support of the plane(s) crossed
+                query = wp.hash_grid_query(grid, q, reach)
                 b = int(0)
                 while wp.hash_grid_query_next(query, b):
                     d = wp.length(X[b] - q)
-                    if d < radius and d > tiny:
+                    if d < reach and d > tiny:
                         e = pack_neighbour(b, code)
                         inside = True
                         if stretched != 0:
                             dX = xa - image_point(e, a, X[b], planes)
-                            inside = wp.length(pair_metric(e, a, b, T, planes) * dX) < support
+                            inside = wp.length(pair_metric(e, a, b, T, planes) * dX) < radius
                         if inside:
                             if n < nl.capacity:
                                 nl.entries[a, n] = e
@@ -228,16 +232,15 @@ def eval_neighbour_list(
     planes: MirrorPlanes,
     nl: NeighbourList,
     max_count: wp.array,
-    T: wp.array | None = None,
-    support: float = 0.0,
+    T: wp.array,
+    minus_reach: wp.array,
+    stretched: bool = False,
 ) -> None:
     """The lists of all particles and mirror images within ``radius`` [m] of each X_a [m], from the hash grid built
-    on X; the largest true count into ``max_count[0]`` (preset to 0). With the kernel metrics ``T`` (the
-    stretch-following kernel) only the pairs within ``support`` [m] in their metric."""
-    stretched = T is not None
-    metric = T if stretched else wp.zeros(1, dtype=wp.mat33d, device=X.device)
+    on X; the largest true count into ``max_count[0]`` (preset to 0). ``stretched``: the stretch-following kernel,
+    with the metrics ``T`` and minus the largest stretch in ``minus_reach[0]`` (unread otherwise: one row each)."""
     wp.launch(build_neighbour_list, dim=X.shape[0],
-              inputs=[grid, X, radius, planes, nl, max_count, metric, support, int(stretched)])  # fmt: skip
+              inputs=[grid, X, radius, planes, nl, max_count, T, minus_reach, int(stretched)])  # fmt: skip
 
 
 def eval_displacement_since_build(X: wp.array, X_built: wp.array, minus_displacement: wp.array) -> None:

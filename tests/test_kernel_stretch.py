@@ -26,11 +26,13 @@ def test_metric_follows_the_stretch_up_to_its_limit_and_not_the_compression(copp
     for limit, along in ((3.0, 0.5), (1.5, 1 / 1.5)):
         sim = ws.Simulation(ws.Scene(body, copper), ws.SolverSettings(kernel_stretch=limit))
         sim.state.F.assign(np.tile(F, (body.count, 1, 1)))
-        minus = wp.zeros(body.count, dtype=wp.float64)
-        kernel_stretch.eval_kernel_metric(sim.particles, limit, minus)
+        minus, reach = wp.zeros(body.count, dtype=wp.float64), wp.zeros(1, dtype=wp.float64)
+        chunks = wp.zeros(-(-body.count // 4), dtype=wp.float64)
+        kernel_stretch.eval_kernel_metric(sim.particles, limit, minus, 4, chunks, reach)
         expect = R @ np.diag([along, 1.0, 1.0]) @ R.T
         assert np.abs(sim.particles.T.numpy() - expect).max() < 1e-13
         assert np.allclose(minus.numpy(), -min(2.0, limit), rtol=0, atol=1e-13)
+        assert abs(reach.numpy()[0] + min(2.0, limit)) < 1e-13  # the largest stretch of all, on the device
 
 
 def test_off_by_default_and_refused_where_it_does_not_apply_yet(copper):
@@ -42,18 +44,25 @@ def test_off_by_default_and_refused_where_it_does_not_apply_yet(copper):
         ws.Simulation(ws.Scene(body, copper), ws.SolverSettings(kernel_stretch=2.0, verlet_skin=0.3))
 
 
+def pulled(strain: float, stretch: float) -> tuple[np.ndarray, np.ndarray, float]:
+    """Strain, force error against A0 tau/lambda, and the largest layer gap ratio of the block of
+    validation/tension_block_study.py pulled by a mirror plane to ``strain`` with ``kernel_stretch = stretch``."""
+    import tension_block_study as study
+
+    rows = study.run(0.0, 1.3, strain, 25, stretch, "die")
+    e = np.array([r["strain"] for r in rows])
+    err = np.array([r["force_error"] for r in rows])
+    return e, err, max(r["layer_gap_ratio"] for r in rows)
+
+
 def test_stretched_block_keeps_the_analytic_force(copper):
     """The stretch-following kernel in every pass (neighbour build, L, gradients, fluxes) on a block pulled by a
     mirror plane to 12% strain, where the metric already shrinks the pulled axis to 1/1.12: the force stays on
     A0 tau/lambda (measured +0.07% at 10%; bound 0.3%) and the layers stay uniform (gap ratio 1.000; bound 1.01)."""
-    import tension_block_study as study
-
-    rows = study.run(0.0, 1.3, 0.12, 25, 4.0, "die")
-    e = np.array([r["strain"] for r in rows])
-    err = np.array([r["force_error"] for r in rows])
+    e, err, gap = pulled(0.12, 4.0)
     assert abs(e[-1] - 0.12) < 0.005
     assert np.abs(err[e > 0.05]).max() < 0.003
-    assert max(r["layer_gap_ratio"] for r in rows) < 1.01
+    assert gap < 1.01
 
 
 @pytest.mark.slow
@@ -63,16 +72,10 @@ def test_block_pulled_by_a_ghost_die_stays_uniform_past_where_the_isotropic_kern
     (force below half the analytic at 35%); the stretch-following kernel (s_max = 4) stays within 0.27% to 50%, its
     layer gaps within 10% of their mean (1.02 at 40%, 1.045 at 45%, 1.09 at 50%). Bounds: 0.3% for the isotropic
     kernel to 25% and torn by 36%; 0.4% and a gap ratio of 1.05 for the stretch-following one to 42%."""
-    import tension_block_study as study
-
-    plain = study.run(0.0, 1.3, 0.36, 25, 1.0, "die")
-    err = np.array([r["force_error"] for r in plain])
-    e = np.array([r["strain"] for r in plain])
+    e, err, _ = pulled(0.36, 1.0)
     assert np.abs(err[(e > 0.05) & (e < 0.25)]).max() < 0.003
     assert err[-1] < -0.5  # torn by 36%
-    rows = study.run(0.0, 1.3, 0.42, 25, 4.0, "die")
-    err = np.array([r["force_error"] for r in rows])
-    e = np.array([r["strain"] for r in rows])
+    e, err, gap = pulled(0.42, 4.0)
     assert abs(e[-1] - 0.42) < 0.01
     assert np.abs(err[e > 0.05]).max() < 0.004
-    assert max(r["layer_gap_ratio"] for r in rows) < 1.05
+    assert gap < 1.05

@@ -36,6 +36,13 @@ def _velocity(name: str, velocity: Sequence[float] | Callable[[float], Sequence[
     return v
 
 
+def at_rest(velocity: object) -> bool:
+    """Whether a die's velocity is a constant zero: not a function of time, not a press."""
+    if callable(velocity) or not isinstance(velocity, (tuple, list, np.ndarray)):
+        return False
+    return not np.any(np.asarray(velocity, dtype=float))
+
+
 @dataclass
 class FlatDie:
     """A flat rigid die: the half-space behind a plane.

@@ -36,11 +36,6 @@ class Reductions:
         total = np.sum(partial.numpy(), axis=0)
         return total if arr.dtype == wp.vec3d else float(total)
 
-    def min(self, arr: wp.array) -> float:
-        """Smallest value of a float64 per-particle array."""
-        reduce.eval_chunk_min(arr, self.chunk, self._partial_sca)
-        return float(np.min(self._partial_sca.numpy()))
-
 
 def energies(sim: Simulation) -> dict[str, float]:
     """The energy ledger of the modelled part at t_n [J] (see :meth:`Simulation.energies`)."""

@@ -201,7 +201,7 @@ class FlatGhostDie(FlatKinematicDie):
         die = self.spec
         if die.mu != 0 or die.friction_factor != 0:
             return False
-        return not callable(die.velocity) and not np.any(np.asarray(die.velocity, dtype=float))
+        return scene_dies.at_rest(die.velocity)
 
 
 class MeshKinematicDie(SolverDie):

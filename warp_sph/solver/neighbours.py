@@ -74,6 +74,9 @@ class NeighbourSearch:
         dim = grid_dimension(kernel_positions, support, settings.grid_dim)
         self.grid = wp.HashGrid(dim, dim, dim, dtype=wp.float64)
         self.max_count = wp.zeros(1, dtype=wp.int32)
+        # the build's inputs of the stretch-following kernel, where the kernel is isotropic (unread)
+        self._unused_metric = wp.zeros(1, dtype=wp.mat33d)
+        self._unused_reach = wp.zeros(1, dtype=wp.float64)
         # Verlet skin: candidate lists of radius support + skin, built at the first update
         self.candidate_builds = 0
         self.skin = settings.verlet_skin * dx
@@ -100,7 +103,7 @@ class NeighbourSearch:
         extend: Callable[[wp.uint64, NeighbourList, wp.array], None],
         derive: Callable[[NeighbourList], None],
         metric: wp.array | None = None,
-        reach: float = 1.0,
+        minus_reach: wp.array | None = None,
     ) -> tuple[int, int]:
         """Lists of the particles within the support of the kernel coordinates K [m], with their mirror images.
 
@@ -111,9 +114,9 @@ class NeighbourSearch:
         that are rebuilt only once some particle has moved more than half the skin since they were built (checked
         at the same synchronisation; then the passes are redone on fresh candidates).
 
-        With the stretch-following kernel, ``metric`` holds the kernel metrics T and ``reach`` the largest stretch
-        s_max of any particle: the grid is searched within ``reach`` supports and a pair kept within the support of
-        its metric (kernels/kernel_stretch.py).
+        With the stretch-following kernel, ``metric`` holds the kernel metrics T and ``minus_reach[0]`` minus the
+        largest stretch of any particle (on the device): the grid is searched within that many supports and a pair
+        kept within the support of its metric (kernels/kernel_stretch.py).
 
         Returns:
             The largest neighbour count and the number of regrowths.
@@ -130,8 +133,11 @@ class NeighbourSearch:
                 neighbours.eval_select_neighbours(K, self.X_built, self.support, planes, self.candidates, self.lists,
                                                   self.max_count, self.minus_displacement)  # fmt: skip
             else:
-                neighbours.eval_neighbour_list(self.grid.id, K, reach * self.support, planes, self.lists,
-                                               self.max_count, metric, self.support)  # fmt: skip
+                stretched = metric is not None
+                neighbours.eval_neighbour_list(self.grid.id, K, self.support, planes, self.lists, self.max_count,
+                                               metric if stretched else self._unused_metric,
+                                               minus_reach if stretched else self._unused_reach,
+                                               stretched)  # fmt: skip
             extend(self.grid.id, self.lists, self.max_count)
             derive(self.lists)
             max_count = int(self.max_count.numpy()[0])  # the step's host synchronisation
@@ -149,7 +155,8 @@ class NeighbourSearch:
         self.grid.build(K, radius)
         while True:
             self.max_candidates.zero_()
-            neighbours.eval_neighbour_list(self.grid.id, K, radius, planes, self.candidates, self.max_candidates)
+            neighbours.eval_neighbour_list(self.grid.id, K, radius, planes, self.candidates, self.max_candidates,
+                                           self._unused_metric, self._unused_reach)  # fmt: skip
             most = int(self.max_candidates.numpy()[0])
             if most <= self.candidates.capacity:
                 break

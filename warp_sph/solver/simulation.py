@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 import warp as wp
 
-from warp_sph.dies import MeshDie
+from warp_sph.dies import MeshDie, at_rest
 from warp_sph.errors import InputError
 from warp_sph.flow_stress import no_flow_stress
 from warp_sph.kernels import constitutive, correction, kernel_stretch, mirror
@@ -107,13 +107,6 @@ def stretch_from(
     pts = [(T, a) for T, a in zip(temperatures, alpha, strict=True) if abs(T - T0) > 1e-6 * T0]
     rebased = [((1.0 + a * (T - T_ref)) / theta0 - 1.0) / (T - T0) for T, a in pts]
     return [T for T, _ in pts], rebased
-
-
-def _at_rest(velocity: object) -> bool:
-    """Whether a die's velocity is a constant zero (not a function of time, not a press)."""
-    if callable(velocity) or not isinstance(velocity, (tuple, list, np.ndarray)):
-        return False
-    return not np.any(np.asarray(velocity, dtype=float))
 
 
 def check_kernel_stretch(scene: Scene, settings: SolverSettings, graded: bool) -> None:
@@ -220,7 +213,9 @@ class Simulation:
             check_kernel_stretch(scene, settings, self._graded)
         eye = np.tile(np.eye(3), (self.n if self.stretched else 1, 1, 1))
         self.particles.T = wp.array(eye, dtype=wp.mat33d)
-        self._minus_stretch = wp.zeros(self.n if self.stretched else 1, dtype=wp.float64)
+        self._minus_stretch = wp.zeros(self.n if self.stretched else 1, dtype=wp.float64)  # per particle, then chunk
+        self._stretch_chunks = wp.zeros(n_chunks if self.stretched else 1, dtype=wp.float64)
+        self._minus_reach = wp.zeros(1, dtype=wp.float64)  # minus the largest stretch of all (on the device)
         self.n_regularised = wp.zeros(1, dtype=wp.int32)
         self.time_step = TimeStep(settings, mat.cp, self.dx, self.min_spacing, chunk, n_chunks)
         if self.heat is not None:
@@ -246,7 +241,7 @@ class Simulation:
                 "against the particles, which the skin's displacement check does not see; use verlet_skin = 0 with "
                 "ghost dies."
             )
-        moving_ghosts = [d.name for d in scene.dies if d.ghosts and not _at_rest(d.velocity)]
+        moving_ghosts = [d.name for d in scene.dies if d.ghosts and not at_rest(d.velocity)]
         if settings.reference_interval != 1 and moving_ghosts:
             raise InputError(
                 f"reference_interval = {settings.reference_interval} with the moving ghost dies {moving_ghosts}: "
@@ -336,13 +331,19 @@ class Simulation:
             if self.heat is not None:
                 self.heat.find_surface(lists, planes)  # §11: the free surface that exchanges heat with the air
 
-        metric, reach = None, 1.0
+        metric = None
         if self.stretched:  # §3: the kernel metrics of the reference, and how far the longest of them reaches
-            kernel_stretch.eval_kernel_metric(ps, self.settings.kernel_stretch, self._minus_stretch)
-            reach = -self.reductions.min(self._minus_stretch)
+            kernel_stretch.eval_kernel_metric(
+                ps,
+                self.settings.kernel_stretch,
+                self._minus_stretch,
+                self.reductions.chunk,
+                self._stretch_chunks,
+                self._minus_reach,
+            )
             metric = ps.T
         max_count, regrowths = self.neighbour_search.update(ps.K, planes, die_images, correction_and_dt, metric,
-                                                            reach)  # fmt: skip
+                                                            self._minus_reach)  # fmt: skip
         if self.integrator.halo is not None:  # a decomposed run: the halo rows' L (and heat scale) from the owners
             self.integrator.halo.exchange(("L",))
             if self.heat is not None:
