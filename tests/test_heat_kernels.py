@@ -46,7 +46,8 @@ class Lattice:
         grid.build(self.state.X, support)
         self.nl = new_list(self.n, 2 * lattice_capacity(support, dx))
         max_count = wp.zeros(1, dtype=wp.int32)
-        neighbours.eval_neighbour_list(grid.id, self.state.X, support, self.planes, self.nl, max_count)
+        unused = wp.zeros(1, dtype=wp.mat33d), wp.zeros(1, dtype=wp.float64)  # the isotropic kernel's build
+        neighbours.eval_neighbour_list(grid.id, self.state.X, support, self.planes, self.nl, max_count, *unused)
         if ghost_mesh_die is not None:
             d = ghost_mesh_die
             neighbours.eval_die_images(grid.id, self.state.X, support, self.planes, d, d, self.nl, max_count)
